@@ -1,0 +1,81 @@
+cmake_minimum_required(VERSION 3.20)
+project(tridem VERSION 0.1.0 DESCRIPTION "DEM with triangle-mesh particles" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(TRIDEM_TOP_LEVEL OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(TRIDEM_TOP_LEVEL ON)
+endif()
+
+option(TRIDEM_BUILD_TESTS "Build the tests" ${TRIDEM_TOP_LEVEL})
+option(TRIDEM_BUILD_BENCH "Build the benchmarks" ${TRIDEM_TOP_LEVEL})
+option(TRIDEM_BUILD_APPS "Build the tridem command-line tool" ${TRIDEM_TOP_LEVEL})
+option(TRIDEM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TRIDEM_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+set(TRIDEM_SIMD "none" CACHE STRING "SIMD level: none (portable x86-64), avx2, avx512, native")
+set_property(CACHE TRIDEM_SIMD PROPERTY STRINGS none avx2 avx512 native)
+
+include(cmake/tridem_options.cmake)
+
+find_package(Qhull CONFIG REQUIRED)
+find_package(Eigen3 3.3 CONFIG REQUIRED NO_MODULE)
+
+configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/include/tridem/version.hpp @ONLY)
+
+# --- Layers: one target per folder, dependencies one way (STYLE §1) -------------------------
+# core + math: header-only.
+add_library(tridem_math INTERFACE)
+target_include_directories(tridem_math INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(tridem_math INTERFACE cxx_std_20)
+
+# geometry: meshes, validation, mass properties, closest points, generators.
+add_library(tridem_geometry STATIC
+  src/geometry/triangle_mesh.cpp
+  src/geometry/mesh_validation.cpp
+  src/geometry/mass_properties.cpp
+  src/geometry/closest_points.cpp
+  src/geometry/granulate.cpp
+  src/geometry/primitives.cpp)
+target_link_libraries(tridem_geometry PUBLIC tridem_math PRIVATE Qhull::qhull_r $<BUILD_INTERFACE:Eigen3::Eigen>)
+tridem_set_warnings(tridem_geometry)
+
+# io: mesh files.
+add_library(tridem_io STATIC
+  src/io/stl.cpp
+  src/io/obj.cpp
+  src/io/mesh_io.cpp
+  src/io/atomic_file.cpp)
+target_link_libraries(tridem_io PUBLIC tridem_geometry)
+tridem_set_warnings(tridem_io)
+
+# The whole library.
+add_library(tridem INTERFACE)
+target_link_libraries(tridem INTERFACE tridem_math tridem_geometry tridem_io)
+add_library(tridem::tridem ALIAS tridem)
+
+if(TRIDEM_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+if(TRIDEM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TRIDEM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(TRIDEM_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
+include(cmake/tridem_install.cmake)

@@ -1,0 +1,51 @@
+// Mesh generators: granulates, icospheres, boxes, the hopper funnel (SPEC §6) and floor plates.
+// Every generator returns a closed, outward-oriented mesh, or an error naming the bad parameter.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "tridem/core/result.hpp"
+#include "tridem/geometry/triangle_mesh.hpp"
+
+namespace tridem {
+
+// A granulate: the convex hull (Qhull) of random points at directions uniform on the sphere and
+// radii uniform in [0.75, 1] * radius, grown until the hull has exactly `triangles` triangles
+// (a triangulated convex polyhedron with V vertices has 2V - 4 triangles, so `triangles` must
+// be even and >= 4). If `volume` is set, the hull is scaled about its centre of mass to that
+// volume. The centre of mass is at the origin. Same seed, same mesh, on every platform.
+struct GranulateParams {
+  double radius = 0.005;  // m
+  int triangles = 20;
+  std::optional<double> volume;  // m^3
+  std::uint64_t seed = 1;
+};
+Result<TriangleMesh> make_granulate(const GranulateParams& params);
+
+// An icosahedron subdivided `subdivisions` times (20 * 4^s triangles), vertices on the sphere of
+// `radius` centred at the origin.
+Result<TriangleMesh> make_icosphere(double radius, int subdivisions);
+
+// A box of edge lengths size.x, size.y, size.z centred at the origin; every face split into
+// divisions x divisions squares of two triangles (12 * divisions^2 triangles).
+Result<TriangleMesh> make_box(const Vec3& size, int divisions = 1);
+
+// The square hopper funnel of SPEC §6, axis along z: the inner surface is a frustum whose square
+// outlet (edge outlet_width) lies in the plane z = 0 and whose square top opening (edge
+// top_width) lies in z = height; the wall has thickness wall_thickness measured normal to the
+// inner surface, outside it. Triangulated mirror-symmetrically about x = 0 and y = 0 (every
+// trapezoid is fanned from its centroid).
+struct HopperParams {
+  double top_width = 0.20;        // m
+  double outlet_width = 0.05;     // m
+  double height = 0.1333;         // m
+  double wall_thickness = 0.005;  // m
+};
+Result<TriangleMesh> make_hopper(const HopperParams& params);
+
+// A floor plate: a box of width (x) by depth (y) by thickness (z), centred on the z axis, its top
+// face in the plane z = 0.
+Result<TriangleMesh> make_plate(double width, double depth, double thickness);
+
+}  // namespace tridem

@@ -1,0 +1,34 @@
+// Validation of a mesh meant to be a rigid solid (a particle or an obstacle).
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "tridem/core/result.hpp"
+#include "tridem/geometry/triangle_mesh.hpp"
+
+namespace tridem {
+
+struct MeshCheck {
+  bool closed = false;  // every edge shared by exactly two triangles, in opposite directions
+  std::size_t boundary_edges = 0;        // edges used by one triangle only (holes)
+  std::size_t non_manifold_edges = 0;    // edges used by three or more triangles
+  std::size_t misoriented_edges = 0;     // edges used twice in the same direction
+  std::size_t degenerate_triangles = 0;  // repeated index or (near) zero area
+  std::size_t bad_indices = 0;           // index past the vertex array
+  std::size_t non_finite_vertices = 0;   // NaN or infinite coordinates
+  double signed_volume = 0.0;            // > 0 for an outward-oriented closed mesh
+  // Empty when the mesh is a valid solid; otherwise the first defect in words, e.g.
+  // "open: 3 boundary edges (first: vertices 4-7)".
+  std::string defect;
+};
+
+// Inspects the mesh without refusing anything (mesh-info reports this).
+MeshCheck check_mesh(const TriangleMesh& mesh);
+
+// Refuses a mesh that is not a valid solid: empty, non-finite, bad index, degenerate triangle,
+// open, non-manifold, inconsistently oriented, inverted (negative volume) or zero volume.
+// The message starts with `source` (a file name or a description) and names the defect.
+Result<void> validate_solid(const TriangleMesh& mesh, std::string_view source);
+
+}  // namespace tridem

@@ -1,0 +1,38 @@
+find_package(GTest CONFIG REQUIRED)
+include(GoogleTest)
+
+# One executable per test file; tests mirror src/ (STYLE §11).
+function(tridem_add_test name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE tridem::tridem GTest::gtest_main ${ARGN})
+  target_compile_definitions(${name} PRIVATE
+    TRIDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TRIDEM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+tridem_add_test(math_test math/math_test.cpp)
+tridem_add_test(triangle_mesh_test geometry/triangle_mesh_test.cpp)
+tridem_add_test(mesh_validation_test geometry/mesh_validation_test.cpp)
+tridem_add_test(mass_properties_test geometry/mass_properties_test.cpp)
+tridem_add_test(generators_test geometry/generators_test.cpp)
+tridem_add_test(closest_points_test geometry/closest_points_test.cpp)
+tridem_add_test(mesh_io_test io/mesh_io_test.cpp)
+tridem_add_test(mesh_io_fuzz_test io/mesh_io_fuzz_test.cpp)
+
+# The command-line tool, run as a user would.
+if(TRIDEM_BUILD_APPS)
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  add_test(NAME cli.mesh_commands
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_mesh_commands.py
+                   $<TARGET_FILE:tridem_cli> ${CMAKE_CURRENT_BINARY_DIR}/cli_work)
+endif()
+
+# An outside CMake project finds the installed library and links tridem::tridem.
+add_test(NAME install.find_package_consumer
+         COMMAND ${CMAKE_COMMAND}
+                 -DTRIDEM_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DTRIDEM_BINARY_DIR=${PROJECT_BINARY_DIR}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
+                 -DCMAKE_GENERATOR=${CMAKE_GENERATOR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_consumer_test.cmake)
+set_tests_properties(install.find_package_consumer PROPERTIES TIMEOUT 300)
