@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  g++ cmake ninja-build make python3            # toolchain
+  g++ cmake ninja-build make python3 clang-format # toolchain
   libqhull-dev libeigen3-dev                    # geometry: convex hulls, eigen-decomposition
   libcli11-dev libfmt-dev nlohmann-json3-dev    # command-line tool
   libgtest-dev libgmock-dev libbenchmark-dev    # tests and benchmarks

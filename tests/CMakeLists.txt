@@ -33,6 +33,12 @@ add_test(NAME install.find_package_consumer
                  -DTRIDEM_SOURCE_DIR=${PROJECT_SOURCE_DIR}
                  -DTRIDEM_BINARY_DIR=${PROJECT_BINARY_DIR}
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
-                 -DCMAKE_GENERATOR=${CMAKE_GENERATOR}
+                 "-DCMAKE_GENERATOR=${CMAKE_GENERATOR}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_consumer_test.cmake)
 set_tests_properties(install.find_package_consumer PROPERTIES TIMEOUT 300)
+
+# The sources follow .clang-format (enforced, STYLE §12).
+find_program(TRIDEM_CLANG_FORMAT NAMES clang-format clang-format-14 REQUIRED)
+add_test(NAME format.clang_format
+         COMMAND ${CMAKE_COMMAND} -DCLANG_FORMAT=${TRIDEM_CLANG_FORMAT}
+                 -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/format_check.cmake)

@@ -1,2 +1,107 @@
 #include <gtest/gtest.h>
-TEST(Placeholder, Nothing) {}
+
+#include <cmath>
+#include <numbers>
+#include <type_traits>
+
+#include "tridem/math/mat3.hpp"
+#include "tridem/math/quat.hpp"
+#include "tridem/math/random.hpp"
+#include "tridem/math/vec3.hpp"
+
+namespace tridem {
+namespace {
+
+// The public Vec3 is an aggregate of three doubles x, y, z (issue 2).
+static_assert(std::is_aggregate_v<Vec3>);
+static_assert(sizeof(Vec3) == 3 * sizeof(double));
+static_assert(std::is_trivially_copyable_v<Vec3>);
+
+TEST(Vec3, Operators) {
+  constexpr Vec3 a{1, 2, 3}, b{-4, 5, 0.5};
+  static_assert(a + b == Vec3{-3, 7, 3.5});
+  static_assert(a - b == Vec3{5, -3, 2.5});
+  static_assert(2.0 * a == Vec3{2, 4, 6} && a * 2.0 == Vec3{2, 4, 6});
+  static_assert(dot(a, b) == -4 + 10 + 1.5);
+  static_assert(cross(Vec3{1, 0, 0}, Vec3{0, 1, 0}) == Vec3{0, 0, 1});
+  Vec3 c = a;
+  c += b;
+  c -= b;
+  EXPECT_EQ(c, a);
+  EXPECT_DOUBLE_EQ(norm(Vec3{3, 4, 12}), 13.0);
+  EXPECT_EQ(normalized(Vec3{0, 0, 0}), (Vec3{0, 0, 0}));
+  EXPECT_FALSE(is_finite(Vec3{0, NAN, 0}));
+  EXPECT_EQ(a[0] + a[1] + a[2], 6.0);
+}
+
+TEST(Mat3, ProductsTransposeDeterminant) {
+  const Mat3 a{{1, 2, 3, 4, 5, 6, 7, 8, 10}};
+  EXPECT_EQ(a * Mat3::identity(), a);
+  EXPECT_EQ(transpose(transpose(a)), a);
+  EXPECT_DOUBLE_EQ(determinant(a), -3.0);  // 1(50-48) - 2(40-42) + 3(32-35)
+  EXPECT_EQ((a * Vec3{1, 0, 0}), a.column(0));
+  EXPECT_EQ((Mat3::from_columns(Vec3{1, 4, 7}, Vec3{2, 5, 8}, Vec3{3, 6, 10})), a);
+  EXPECT_EQ(outer(Vec3{1, 2, 0}, Vec3{0, 1, 3}), (Mat3{{0, 1, 3, 0, 2, 6, 0, 0, 0}}));
+}
+
+TEST(Quat, RotationMatchesMatrixAndRoundTrips) {
+  // A 90 degree turn about z maps x to y; the matrix and the sandwich product agree.
+  const Quat q = Quat::from_axis_angle({0, 0, 1}, std::numbers::pi / 2);
+  const Vec3 r = rotate(q, {1, 0, 0});
+  // Round-off of sin/cos of pi/4 is a few ulp of 1.
+  EXPECT_NEAR(r.x, 0.0, 1e-15);
+  EXPECT_NEAR(r.y, 1.0, 1e-15);
+  Random rng(42);
+  for (int i = 0; i < 1000; ++i) {
+    const Quat p = Quat::from_axis_angle(rng.unit_vector(), rng.uniform(-4.0, 4.0));
+    const Vec3 v = rng.unit_vector() * 3.0;
+    const Vec3 a = rotate(p, v), b = to_matrix(p) * v;
+    EXPECT_NEAR(distance(a, b), 0.0, 1e-14);  // two formulas, each a few ulp of |v| = 3
+    const Mat3 m = to_matrix(p);
+    EXPECT_NEAR(determinant(m), 1.0, 1e-14);
+    // from_matrix gives p or -p (the same rotation).
+    const Quat back = from_matrix(m);
+    const double s = (back.w * p.w + back.x * p.x + back.y * p.y + back.z * p.z) > 0 ? 1.0 : -1.0;
+    EXPECT_NEAR(back.w, s * p.w, 1e-14);
+    EXPECT_NEAR(back.x, s * p.x, 1e-14);
+    EXPECT_NEAR(back.y, s * p.y, 1e-14);
+    EXPECT_NEAR(back.z, s * p.z, 1e-14);
+    // Composition: rotating by p*q equals rotating by q then p.
+    const Vec3 c = rotate(p * q, v), d = rotate(p, rotate(q, v));
+    EXPECT_NEAR(distance(c, d), 0.0, 1e-14);
+  }
+}
+
+TEST(Random, ReproducibleUniformAndIsotropic) {
+  // Same seed, same stream; the first value is pinned so that a change of generator, which would
+  // change every granulate in every scenario, cannot go unnoticed.
+  Random a(7), b(7), c(8);
+  const std::uint64_t first = a.next_u64();
+  EXPECT_EQ(first, b.next_u64());
+  EXPECT_NE(first, c.next_u64());
+  EXPECT_EQ(Random(0).next_u64(), 0x99ec5f36cb75f2b4ULL);
+  Random r(1);
+  double sum = 0, sum2 = 0;
+  Vec3 mean{0, 0, 0};
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const double u = r.uniform();
+    ASSERT_GE(u, 0.0);
+    ASSERT_LT(u, 1.0);
+    sum += u;
+    sum2 += u * u;
+    const Vec3 d = r.unit_vector();
+    ASSERT_NEAR(norm(d), 1.0, 1e-15);
+    mean += d;
+  }
+  // Mean 1/2 and variance 1/12 of U(0,1); the standard error of the mean is sqrt(1/12/n) = 6.5e-4,
+  // so 5 sigma is 3.2e-3. A mean direction of n unit vectors has standard error 1/sqrt(3n) = 1.3e-3
+  // per component.
+  EXPECT_NEAR(sum / n, 0.5, 3.2e-3);
+  EXPECT_NEAR(sum2 / n - (sum / n) * (sum / n), 1.0 / 12.0, 2e-3);
+  mean /= n;
+  EXPECT_LT(norm(mean), 6.5e-3);
+}
+
+}  // namespace
+}  // namespace tridem
