@@ -59,9 +59,30 @@ add_library(tridem_io STATIC
 target_link_libraries(tridem_io PUBLIC tridem_geometry)
 tridem_set_warnings(tridem_io)
 
+# collision: broad phase (multilevel grid with a skin) and per-mesh bounding-volume trees.
+add_library(tridem_collision STATIC
+  src/collision/bvh.cpp
+  src/collision/broad_phase.cpp)
+target_link_libraries(tridem_collision PUBLIC tridem_geometry)
+tridem_set_warnings(tridem_collision)
+
+# contact: materials, their pair table and the force law (normal, tangential, rolling).
+add_library(tridem_contact STATIC
+  src/contact/material.cpp
+  src/contact/contact_law.cpp)
+target_link_libraries(tridem_contact PUBLIC tridem_math)
+tridem_set_warnings(tridem_contact)
+
+# dynamics: rigid-body state and its time integration.
+add_library(tridem_dynamics STATIC
+  src/dynamics/integrator.cpp)
+target_link_libraries(tridem_dynamics PUBLIC tridem_math)
+tridem_set_warnings(tridem_dynamics)
+
 # The whole library.
 add_library(tridem INTERFACE)
-target_link_libraries(tridem INTERFACE tridem_math tridem_geometry tridem_io)
+target_link_libraries(tridem INTERFACE tridem_math tridem_geometry tridem_io tridem_collision
+                                       tridem_contact tridem_dynamics)
 add_library(tridem::tridem ALIAS tridem)
 
 if(TRIDEM_BUILD_APPS)

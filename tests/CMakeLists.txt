@@ -18,6 +18,11 @@ tridem_add_test(generators_test geometry/generators_test.cpp)
 tridem_add_test(closest_points_test geometry/closest_points_test.cpp)
 tridem_add_test(mesh_io_test io/mesh_io_test.cpp)
 tridem_add_test(mesh_io_fuzz_test io/mesh_io_fuzz_test.cpp)
+tridem_add_test(bvh_test collision/bvh_test.cpp)
+tridem_add_test(broad_phase_test collision/broad_phase_test.cpp)
+tridem_add_test(material_test contact/material_test.cpp)
+tridem_add_test(contact_law_test contact/contact_law_test.cpp)
+tridem_add_test(integrator_test dynamics/integrator_test.cpp)
 
 # The command-line tool, run as a user would.
 if(TRIDEM_BUILD_APPS)
