@@ -62,7 +62,8 @@ tridem_set_warnings(tridem_io)
 # collision: broad phase (multilevel grid with a skin) and per-mesh bounding-volume trees.
 add_library(tridem_collision STATIC
   src/collision/bvh.cpp
-  src/collision/broad_phase.cpp)
+  src/collision/broad_phase.cpp
+  src/collision/narrow_phase.cpp)
 target_link_libraries(tridem_collision PUBLIC tridem_geometry)
 tridem_set_warnings(tridem_collision)
 
