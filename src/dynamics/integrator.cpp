@@ -1,0 +1,214 @@
+// Rigid-body time integration: symplectic Euler for translation, the DLM angular-momentum
+// splitting for rotation (see integrator.hpp for the scheme and its references).
+#include "tridem/dynamics/integrator.hpp"
+
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <string>
+
+#include "tridem/dynamics/rigid_body.hpp"
+#include "tridem/math/quat.hpp"
+
+namespace tridem {
+namespace {
+
+// A number for a message: %g keeps small inertias (1e-9 kg m²) readable, which %f would print 0.
+std::string show(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+bool positive_finite(double v) { return std::isfinite(v) && v > 0.0; }
+
+// Componentwise a / b.
+Vec3 cwise_div(const Vec3& a, const Vec3& b) { return {a.x / b.x, a.y / b.y, a.z / b.z}; }
+Vec3 cwise_mul(const Vec3& a, const Vec3& b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
+
+// a² = hi + lo exactly (Dekker 1971, with Veltkamp's split: no FMA needed). Relies on the IEEE
+// evaluation the project compiles with (-ffp-contract=off, no -ffast-math).
+inline void two_square(double a, double& hi, double& lo) {
+  constexpr double veltkamp = 134217729.0;  // 2^27 + 1
+  const double c = veltkamp * a;
+  const double ah = c - (c - a), al = a - ah;
+  hi = a * a;
+  lo = ((ah * ah - hi) + 2.0 * ah * al) + al * al;
+}
+// a + b = s + e exactly (Knuth's TwoSum).
+inline void two_sum(double a, double b, double& s, double& e) {
+  s = a + b;
+  const double bb = s - a;
+  e = (a - (s - bb)) + (b - bb);
+}
+// |q|² − 1, correct to a few units of eps² when |q|² is within a factor 2 of 1: the four squares
+// and their sum are error-free transformations, and S − 1 is exact for S in [1/2, 2] (Sterbenz).
+double norm2_minus_one(const Quat& q) {
+  double hw, lw, hx, lx, hy, ly, hz, lz;
+  two_square(q.w, hw, lw);
+  two_square(q.x, hx, lx);
+  two_square(q.y, hy, ly);
+  two_square(q.z, hz, lz);
+  double s1, e1, s2, e2, s3, e3;
+  two_sum(hw, hx, s1, e1);
+  two_sum(s1, hy, s2, e2);
+  two_sum(s2, hz, s3, e3);
+  return (s3 - 1.0) + ((e1 + e2 + e3) + ((lw + lx) + (ly + lz)));
+}
+
+// q/|q|, rounded once per component from an accurate correction. Why not normalized(q): near
+// |q| = 1 its sqrt and division are quantised at the ulp of 1, so |q|² − 1 is left at +0.45 eps
+// on average — a bias, not noise. Every step turns the world ω into L_b = I ∘ Rᵀω and back, and
+// with |q|² = 1 + δ that round trip scales |L| by 1 + O(δ): a systematic δ became a drift of
+// |L| of ~3e-11 over 1.2e5 steps. Here d = |q|² − 1 is exact to O(eps²) and
+// 1/sqrt(1 + d) = 1 − d/2 + O(d²), so each component is q_i + q_i g with g = −d/2 accurate to
+// d² < 1e-20: the result is the correctly rounded unit quaternion (to a fraction of an ulp),
+// unbiased. A step leaves |d| at a few eps; an input far from unit (|d| ≥ 1e-10: a user's
+// orientation, not round-off) is first brought near 1 by normalized().
+Quat renormalized(const Quat& q) {
+  double d = norm2_minus_one(q);
+  Quat p = q;
+  if (!(std::fabs(d) < 1e-10)) {
+    p = normalized(q);
+    d = norm2_minus_one(p);
+  }
+  const double g = -0.5 * d;
+  return {p.w + p.w * g, p.x + p.x * g, p.y + p.y * g, p.z + p.z * g};
+}
+
+// The exact rotation by the angle |w| dt about the world axis w/|w|, as a unit quaternion
+// (identity for w = 0). sin(φ/2)/|w| is formed once, so the axis needs no normalisation.
+Quat world_rotation(const Vec3& w, double dt) {
+  const double n = norm(w);
+  if (n == 0.0) return {};
+  const double half = 0.5 * n * dt;
+  const double k = std::sin(half) / n;
+  return {std::cos(half), w.x * k, w.y * k, w.z * k};
+}
+
+// The exact flow of T_K = L_K² / (2 I_K) for a time h (DLM 1997, eq. for the free rotor about
+// one principal axis): with θ = h L_K / I_K,
+//   L ← R_K(−θ) L  (L_K unchanged; the (j, l) components turn by −θ),
+//   q ← q ⊗ (cos θ/2 + sin θ/2 e_K).
+// (K, j, l) is a cyclic permutation of (0, 1, 2). One sin and one cos of θ/2; the full angle by
+// the double-angle formulas cos θ = 1 − 2 sin²(θ/2) (no cancellation at small θ), sin θ =
+// 2 sin(θ/2) cos(θ/2). Written out per axis so the compiler sees constant indices: no loops, no
+// branches.
+template <int K>
+inline void free_rotor_flow(Quat& q, Vec3& l_body, double inv_inertia_k, double h) {
+  constexpr int j = (K + 1) % 3, l = (K + 2) % 3;
+  const double half = 0.5 * h * l_body[K] * inv_inertia_k;
+  const double c = std::cos(half), sn = std::sin(half);
+  const double cos_t = 1.0 - 2.0 * sn * sn, sin_t = 2.0 * sn * c;
+
+  const double lj = l_body[j], ll = l_body[l];
+  l_body[j] = cos_t * lj + sin_t * ll;
+  l_body[l] = cos_t * ll - sin_t * lj;
+
+  // q ⊗ (c, sn e_K) = (w c − sn u_K, c u + sn w e_K + sn u × e_K), u × e_K = u_l e_j − u_j e_l.
+  Vec3 u{q.x, q.y, q.z};
+  const double w = q.w;
+  const double uk = u[K], uj = u[j], ul = u[l];
+  q.w = w * c - sn * uk;
+  u[K] = c * uk + sn * w;
+  u[j] = c * uj + sn * ul;
+  u[l] = c * ul - sn * uj;
+  q.x = u.x, q.y = u.y, q.z = u.z;
+}
+
+}  // namespace
+
+bool BodyInertia::valid(double mass, const Vec3& principal_moments) {
+  const Vec3& i = principal_moments;
+  if (!positive_finite(mass) || !positive_finite(i.x) || !positive_finite(i.y) ||
+      !positive_finite(i.z))
+    return false;
+  const double slack = 1e-10 * (i.x + i.y + i.z);
+  return i.x + i.y + slack >= i.z && i.y + i.z + slack >= i.x && i.z + i.x + slack >= i.y;
+}
+
+Result<BodyInertia> BodyInertia::checked(double mass, const Vec3& principal_moments) {
+  const Vec3& i = principal_moments;
+  if (!positive_finite(mass))
+    return Error{"inertia: mass must be finite and > 0 kg, not " + show(mass)};
+  for (int k = 0; k < 3; ++k)
+    if (!positive_finite(i[k]))
+      return Error{"inertia: principal moment " + std::to_string(k + 1) +
+                   " must be finite and > 0 kg m^2, not " + show(i[k])};
+  if (!valid(mass, i))
+    return Error{"inertia: principal moments (" + show(i.x) + ", " + show(i.y) + ", " + show(i.z) +
+                 ") kg m^2 break the triangle inequality I_i + I_j >= I_k that every mass "
+                 "distribution satisfies: the inertia is wrong"};
+  return of(mass, i);
+}
+
+double kinetic_energy(const BodyState& s, const BodyInertia& m) {
+  assert(!m.is_obstacle());
+  const Vec3 w_body = rotate(conjugate(s.orientation), s.angular_velocity);
+  return 0.5 * m.mass * norm2(s.velocity) + 0.5 * dot(w_body, cwise_mul(m.inertia, w_body));
+}
+
+Vec3 angular_momentum(const BodyState& s, const BodyInertia& m) {
+  assert(!m.is_obstacle());
+  const Quat& q = s.orientation;
+  return rotate(q, cwise_mul(m.inertia, rotate(conjugate(q), s.angular_velocity)));
+}
+
+void integrate_free(BodyState& s, const BodyInertia& m, const Vec3& force, const Vec3& torque,
+                    const Vec3& gravity, double dt) {
+  // Obstacles are kinematic: with inv_mass = 0 gravity alone would still accelerate them.
+  assert(!m.is_obstacle() && "obstacles go through integrate_kinematic, not integrate_free");
+  assert(m.inv_inertia.x > 0.0 && m.inv_inertia.y > 0.0 && m.inv_inertia.z > 0.0);
+
+  // Translation: symplectic Euler, kick then drift.
+  s.velocity += dt * (force * m.inv_mass + gravity);
+  s.position += dt * s.velocity;
+
+  if (m.is_isotropic()) {
+    // I = I·1: L = I ω in any frame, the torque-free ω is constant and the free flow is the exact
+    // rotation about it; no gyroscopic term exists (ω × Iω = 0).
+    s.angular_velocity += torque * (dt * m.inv_inertia.x);
+    s.orientation = renormalized(world_rotation(s.angular_velocity, dt) * s.orientation);
+    return;
+  }
+
+  // Body-frame angular momentum after the torque kick: L_b = I ∘ (Rᵀω) + h Rᵀτ.
+  Quat q = s.orientation;
+  const Quat q_inv = conjugate(q);
+  Vec3 l_body =
+      cwise_mul(m.inertia, rotate(q_inv, s.angular_velocity)) + dt * rotate(q_inv, torque);
+
+  // Free flow, symmetric splitting 1(h/2) 2(h/2) 3(h) 2(h/2) 1(h/2).
+  const double h2 = 0.5 * dt;
+  free_rotor_flow<0>(q, l_body, m.inv_inertia.x, h2);
+  free_rotor_flow<1>(q, l_body, m.inv_inertia.y, h2);
+  free_rotor_flow<2>(q, l_body, m.inv_inertia.z, dt);
+  free_rotor_flow<1>(q, l_body, m.inv_inertia.y, h2);
+  free_rotor_flow<0>(q, l_body, m.inv_inertia.x, h2);
+
+  // Unit to round-off already; renormalising (without bias, see renormalized) keeps it there
+  // over millions of steps.
+  s.orientation = renormalized(q);
+  // ω = R (L_b / I). A division, not a product with inv_inertia: I·(1/I) may differ from 1 by an
+  // ulp in a fixed direction, which the ω → L → ω round trip would compound every step into a
+  // drift of |L| (about 1e-11 over 1e5 steps).
+  s.angular_velocity = rotate(s.orientation, cwise_div(l_body, m.inertia));
+}
+
+void integrate_kinematic(BodyState& s, double dt) {
+  s.position += dt * s.velocity;
+  s.orientation = renormalized(world_rotation(s.angular_velocity, dt) * s.orientation);
+}
+
+double contact_period(double effective_mass, double stiffness) {
+  assert(effective_mass > 0.0 && stiffness > 0.0);
+  return std::numbers::pi * std::sqrt(effective_mass / stiffness);
+}
+
+double lever_effective_mass(double mass, double min_principal_inertia, double lever_arm) {
+  assert(mass > 0.0 && min_principal_inertia > 0.0);
+  return 1.0 / (1.0 / mass + lever_arm * lever_arm / min_principal_inertia);
+}
+
+}  // namespace tridem
