@@ -1,1 +1,202 @@
-// TODO(helper): being written
+// Primitive meshes: icosphere, box, floor plate and the hopper funnel of SPEC §6.
+#include "tridem/geometry/generators.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+namespace tridem {
+
+namespace {
+
+bool positive_finite(double v) { return std::isfinite(v) && v > 0.0; }
+
+std::string field_error(const char* generator, const char* field, const std::string& why) {
+  return std::string(generator) + ": " + field + " " + why;
+}
+
+// An axis-aligned grid of a box face: the coordinate of grid line k of n along an edge of
+// length s, as s * (2k - n) / (2n). Integer numerators make line n - k the exact negative of
+// line k (rounding is symmetric), so the box is mirror-symmetric to the bit, and the two ends
+// are set to +-s/2 exactly so that faces meeting at an edge share their vertices bit for bit.
+std::vector<double> grid_lines(double s, int n) {
+  std::vector<double> g(static_cast<std::size_t>(n) + 1);
+  for (int k = 0; k <= n; ++k)
+    g[k] = s * static_cast<double>(2 * k - n) / static_cast<double>(2 * n);
+  g.front() = -0.5 * s;
+  g.back() = 0.5 * s;
+  return g;
+}
+
+// Appends the triangles (c, p_i, p_{i+1}) of the quadrilateral p0 p1 p2 p3 (counter-clockwise
+// seen from outside) fanned from the vertex mean c; a fan from an interior point keeps any
+// mirror symmetry the quadrilateral has.
+void fan_quad(std::vector<Triangle>& soup, const Vec3 (&p)[4]) {
+  const Vec3 c = ((p[0] + p[1]) + (p[2] + p[3])) * 0.25;
+  for (int i = 0; i < 4; ++i) soup.push_back({c, p[i], p[(i + 1) % 4]});
+}
+
+}  // namespace
+
+Result<TriangleMesh> make_icosphere(double radius, int subdivisions) {
+  if (!positive_finite(radius))
+    return Error{field_error("icosphere", "radius", "must be finite and > 0")};
+  if (subdivisions < 0 || subdivisions > 8)
+    return Error{field_error("icosphere", "subdivisions",
+                             "must be in 0..8 (20 * 4^8 = 1.3 million triangles at 8), not " +
+                                 std::to_string(subdivisions))};
+
+  // The icosahedron: the cyclic permutations of (0, +-1, +-phi), on the unit sphere.
+  const double phi = std::numbers::phi;
+  std::vector<Vec3> v = {{-1, phi, 0}, {1, phi, 0}, {-1, -phi, 0}, {1, -phi, 0},
+                         {0, -1, phi}, {0, 1, phi}, {0, -1, -phi}, {0, 1, -phi},
+                         {phi, 0, -1}, {phi, 0, 1}, {-phi, 0, -1}, {-phi, 0, 1}};
+  for (Vec3& p : v) p = normalized(p);
+  std::vector<std::array<std::uint32_t, 3>> f = {
+      {0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+      {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+      {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+
+  // Loop subdivision without smoothing: every triangle into four through its edge midpoints,
+  // pushed onto the sphere. The midpoint of an edge is made once (a map on the vertex pair), so
+  // the mesh stays welded; vertices are numbered in order of creation, which is deterministic.
+  for (int s = 0; s < subdivisions; ++s) {
+    std::unordered_map<std::uint64_t, std::uint32_t> mid;
+    mid.reserve(3 * f.size() / 2);  // E = 3F / 2 on a closed triangle mesh
+    auto midpoint = [&](std::uint32_t a, std::uint32_t b) {
+      const std::uint64_t key = (std::uint64_t{std::min(a, b)} << 32) | std::max(a, b);
+      auto [it, inserted] = mid.try_emplace(key, static_cast<std::uint32_t>(v.size()));
+      if (inserted) v.push_back(normalized(v[a] + v[b]));
+      return it->second;
+    };
+    std::vector<std::array<std::uint32_t, 3>> g;
+    g.reserve(4 * f.size());
+    for (const auto& t : f) {
+      const std::uint32_t ab = midpoint(t[0], t[1]), bc = midpoint(t[1], t[2]),
+                          ca = midpoint(t[2], t[0]);
+      g.push_back({t[0], ab, ca});
+      g.push_back({t[1], bc, ab});
+      g.push_back({t[2], ca, bc});
+      g.push_back({ab, bc, ca});
+    }
+    f = std::move(g);
+  }
+  TriangleMesh mesh;
+  mesh.vertices = std::move(v);
+  for (Vec3& p : mesh.vertices) p *= radius;
+  mesh.triangles = std::move(f);
+  return mesh;
+}
+
+Result<TriangleMesh> make_box(const Vec3& size, int divisions) {
+  if (!positive_finite(size.x) || !positive_finite(size.y) || !positive_finite(size.z))
+    return Error{field_error("box", "size", "must be finite and > 0 along x, y and z")};
+  if (divisions < 1 || divisions > 1024)
+    return Error{
+        field_error("box", "divisions", "must be in 1..1024, not " + std::to_string(divisions))};
+  const int n = divisions;
+  const std::vector<double> g[3] = {grid_lines(size.x, n), grid_lines(size.y, n),
+                                    grid_lines(size.z, n)};
+  std::vector<Triangle> soup;
+  soup.reserve(12 * static_cast<std::size_t>(n) * static_cast<std::size_t>(n));
+  // Each face: its normal axis w and side, and in-plane axes (u, v) with u x v along the
+  // outward normal, so counter-clockwise in (u, v) is counter-clockwise from outside.
+  struct Face {
+    int w, u, v;
+    bool high;
+  };
+  const Face faces[6] = {{0, 1, 2, true},  {0, 2, 1, false}, {1, 2, 0, true},
+                         {1, 0, 2, false}, {2, 0, 1, true},  {2, 1, 0, false}};
+  for (const Face& face : faces) {
+    const double w = face.high ? g[face.w].back() : g[face.w].front();
+    auto point = [&](int i, int j) {
+      Vec3 p{0, 0, 0};
+      p[face.w] = w;
+      p[face.u] = g[face.u][i];
+      p[face.v] = g[face.v][j];
+      return p;
+    };
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) {
+        const Vec3 p00 = point(i, j), p10 = point(i + 1, j), p11 = point(i + 1, j + 1),
+                   p01 = point(i, j + 1);
+        soup.push_back({p00, p10, p11});
+        soup.push_back({p00, p11, p01});
+      }
+    }
+  }
+  return weld(soup);
+}
+
+Result<TriangleMesh> make_plate(double width, double depth, double thickness) {
+  if (!positive_finite(width))
+    return Error{field_error("plate", "width", "must be finite and > 0")};
+  if (!positive_finite(depth))
+    return Error{field_error("plate", "depth", "must be finite and > 0")};
+  if (!positive_finite(thickness))
+    return Error{field_error("plate", "thickness", "must be finite and > 0")};
+  Result<TriangleMesh> box = make_box({width, depth, thickness}, 1);
+  if (!box) return box;
+  // z in {-t/2, +t/2} minus t/2: the top lands on 0 exactly, the bottom on -t exactly.
+  for (Vec3& p : box->vertices) p.z -= 0.5 * thickness;
+  return box;
+}
+
+Result<TriangleMesh> make_hopper(const HopperParams& params) {
+  const HopperParams& h = params;
+  if (!positive_finite(h.top_width))
+    return Error{field_error("hopper", "top_width", "must be finite and > 0")};
+  if (!positive_finite(h.outlet_width))
+    return Error{field_error("hopper", "outlet_width", "must be finite and > 0")};
+  if (!positive_finite(h.height))
+    return Error{field_error("hopper", "height", "must be finite and > 0")};
+  if (!positive_finite(h.wall_thickness))
+    return Error{field_error("hopper", "wall_thickness", "must be finite and > 0")};
+  if (!(h.outlet_width < h.top_width))
+    return Error{field_error("hopper", "outlet_width",
+                             "must be smaller than top_width (a funnel narrows downward)")};
+
+  // Inner half-widths a0 (outlet, z = 0) and a1 (top, z = H). The +x inner wall is the plane
+  // H x - (a1 - a0) z = H a0, unit normal n = (H, 0, -(a1 - a0)) / L, L = sqrt(H^2 + (a1-a0)^2);
+  // moving it by t along n adds t L / H to x at every height, so the outer surface is the square
+  // frustum of half-widths b0 = a0 + t L / H and b1 = a1 + t L / H over the same heights (the
+  // offset planes of adjacent walls meet on the diagonal: a mitred corner), and both rims are
+  // horizontal.
+  const double a0 = 0.5 * h.outlet_width, a1 = 0.5 * h.top_width, H = h.height;
+  const double L = std::hypot(H, a1 - a0);
+  const double off = h.wall_thickness * L / H;
+  const double b0 = a0 + off, b1 = a1 + off;
+
+  // The four trapezoids of the +x side (corners counter-clockwise seen from outside the solid);
+  // the other sides are its images under the rotations by 90 degrees about z, which only swap
+  // and negate coordinates, so the mesh is symmetric to the bit.
+  const Vec3 side[4][4] = {
+      // inner wall: the outward normal of the solid points to the axis (into the hollow)
+      {{a0, -a0, 0}, {a1, -a1, H}, {a1, a1, H}, {a0, a0, 0}},
+      // outer wall
+      {{b0, -b0, 0}, {b0, b0, 0}, {b1, b1, H}, {b1, -b1, H}},
+      // top rim, z = H, normal +z
+      {{a1, -a1, H}, {b1, -b1, H}, {b1, b1, H}, {a1, a1, H}},
+      // bottom rim, z = 0, normal -z
+      {{a0, -a0, 0}, {a0, a0, 0}, {b0, b0, 0}, {b0, -b0, 0}}};
+  std::vector<Triangle> soup;
+  soup.reserve(64);
+  for (int k = 0; k < 4; ++k) {
+    for (const auto& quad : side) {
+      Vec3 q[4];
+      for (int i = 0; i < 4; ++i) {
+        Vec3 p = quad[i];
+        for (int r = 0; r < k; ++r) p = {-p.y, p.x, p.z};  // rotate by 90 degrees about z
+        q[i] = p;
+      }
+      fan_quad(soup, q);
+    }
+  }
+  return weld(soup);
+}
+
+}  // namespace tridem

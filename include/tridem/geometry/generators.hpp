@@ -13,8 +13,12 @@ namespace tridem {
 // A granulate: the convex hull (Qhull) of random points at directions uniform on the sphere and
 // radii uniform in [0.75, 1] * radius, grown until the hull has exactly `triangles` triangles
 // (a triangulated convex polyhedron with V vertices has 2V - 4 triangles, so `triangles` must
-// be even and >= 4). If `volume` is set, the hull is scaled about its centre of mass to that
+// be even, >= 4 and at most 20000): each round adds the missing number of points to the hull
+// vertices and drops the points that fell inside (past 16 rounds, more points at once, see
+// granulate.cpp). If `volume` is set, the hull is scaled about its centre of mass to that
 // volume. The centre of mass is at the origin. Same seed, same mesh, on every platform.
+// With 4 triangles the hull of 4 random points can be a sliver (volume / extent^3 down to
+// ~1e-6 over 10^4 seeds), which a set `volume` then blows up; 10 or more are well shaped.
 struct GranulateParams {
   double radius = 0.005;  // m
   int triangles = 20;
@@ -22,6 +26,12 @@ struct GranulateParams {
   std::uint64_t seed = 1;
 };
 Result<TriangleMesh> make_granulate(const GranulateParams& params);
+
+// The hull make_granulate starts from, before it is centred and scaled: its vertices are the
+// generated points themselves (about the origin, radii in [0.75, 1] * radius), triangles
+// outward. params.volume is ignored. make_granulate(p) is this mesh translated by minus its
+// centre of mass and, if p.volume is set, scaled about it.
+Result<TriangleMesh> make_granulate_hull(const GranulateParams& params);
 
 // An icosahedron subdivided `subdivisions` times (20 * 4^s triangles), vertices on the sphere of
 // `radius` centred at the origin.

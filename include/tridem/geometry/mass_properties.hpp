@@ -1,6 +1,7 @@
 // Mass properties of a closed, outward-oriented triangle mesh of uniform density, by exact
 // volume integration (divergence theorem: Eberly, "Polyhedral Mass Properties (Revisited)", 2002,
-// after Mirtich 1996). Exact up to floating-point round-off for any closed polyhedron, convex or not.
+// after Mirtich 1996). Exact up to floating-point round-off for any closed polyhedron, convex or
+// not.
 #pragma once
 
 #include "tridem/geometry/triangle_mesh.hpp"
@@ -16,7 +17,8 @@ struct MassProperties {
   Mat3 inertia = Mat3::zero();  // kg m^2, about the centre of mass, in the mesh's frame
   Vec3 principal_moments{};     // kg m^2, ascending
   // Columns are the principal axes (unit, right-handed: det = +1), in the order of the moments:
-  // inertia = principal_axes * diag(principal_moments) * principal_axes^T.
+  // inertia = principal_axes * diag(principal_moments) * principal_axes^T. The signs are fixed:
+  // the largest component of the first two axes is positive, the third is their cross product.
   Mat3 principal_axes = Mat3::identity();
 };
 
