@@ -80,10 +80,38 @@ add_library(tridem_dynamics STATIC
 target_link_libraries(tridem_dynamics PUBLIC tridem_math)
 tridem_set_warnings(tridem_dynamics)
 
+# world: bodies, materials, contacts and the time step (threads over its stages).
+find_package(OpenMP REQUIRED)
+find_package(fmt CONFIG REQUIRED)
+add_library(tridem_world STATIC
+  src/world/world.cpp)
+target_link_libraries(tridem_world PUBLIC tridem_collision tridem_contact tridem_dynamics
+                                   PRIVATE OpenMP::OpenMP_CXX fmt::fmt)
+tridem_set_warnings(tridem_world)
+
+# output: VTK XML snapshots with a .pvd series, CSV traces, PNG pictures (Cairo, headless).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+add_library(tridem_output STATIC
+  src/output/vtk_writer.cpp
+  src/output/png_renderer.cpp)
+target_link_libraries(tridem_output PUBLIC tridem_math PRIVATE tridem_io PkgConfig::CAIRO)
+tridem_set_warnings(tridem_output)
+
+# scene: scenario files (TOML) and the particle generators that fill a world from them.
+find_package(tomlplusplus CONFIG REQUIRED)
+add_library(tridem_scene STATIC
+  src/scene/scenario.cpp
+  src/scene/build_world.cpp)
+target_link_libraries(tridem_scene PUBLIC tridem_world PRIVATE tridem_io
+                                   tomlplusplus::tomlplusplus fmt::fmt)
+tridem_set_warnings(tridem_scene)
+
 # The whole library.
 add_library(tridem INTERFACE)
 target_link_libraries(tridem INTERFACE tridem_math tridem_geometry tridem_io tridem_collision
-                                       tridem_contact tridem_dynamics)
+                                       tridem_contact tridem_dynamics tridem_world tridem_output
+                                       tridem_scene)
 add_library(tridem::tridem ALIAS tridem)
 
 if(TRIDEM_BUILD_APPS)

@@ -6,7 +6,7 @@ install(DIRECTORY include/tridem DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES ${PROJECT_BINARY_DIR}/include/tridem/version.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tridem)
 install(TARGETS tridem tridem_math tridem_geometry tridem_io tridem_collision tridem_contact
-                tridem_dynamics
+                tridem_dynamics tridem_world tridem_output tridem_scene
         EXPORT tridemTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -7,6 +7,9 @@ packages=(
   g++ cmake ninja-build make python3 clang-format # toolchain
   libqhull-dev libeigen3-dev                    # geometry: convex hulls, eigen-decomposition
   libcli11-dev libfmt-dev nlohmann-json3-dev    # command-line tool
+  libtomlplusplus-dev                           # scenario files
+  libcairo2-dev pkg-config                      # PNG pictures
+  python3-vtk9                                  # tests: VTK files read back by a real reader
   libgtest-dev libgmock-dev libbenchmark-dev    # tests and benchmarks
 )
 

@@ -24,6 +24,21 @@ tridem_add_test(narrow_phase_test collision/narrow_phase_test.cpp)
 tridem_add_test(material_test contact/material_test.cpp)
 tridem_add_test(contact_law_test contact/contact_law_test.cpp)
 tridem_add_test(integrator_test dynamics/integrator_test.cpp)
+find_package(OpenMP REQUIRED)
+tridem_add_test(world_test world/world_test.cpp)
+tridem_add_test(impact_test world/impact_test.cpp)
+tridem_add_test(friction_test world/friction_test.cpp)
+tridem_add_test(rest_test world/rest_test.cpp)
+tridem_add_test(determinism_test world/determinism_test.cpp OpenMP::OpenMP_CXX)
+tridem_add_test(vtk_writer_test output/vtk_writer_test.cpp)
+tridem_add_test(png_renderer_test output/png_renderer_test.cpp)
+tridem_add_test(scenario_test scene/scenario_test.cpp)
+tridem_add_test(build_world_test scene/build_world_test.cpp)
+# The VTK files read back by a real reader (python3-vtk, from Debian).
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME output.vtk_read_back
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/output/read_vtk.py
+                 $<TARGET_FILE:vtk_writer_test> ${CMAKE_CURRENT_BINARY_DIR}/vtk_read_back)
 
 # The command-line tool, run as a user would.
 if(TRIDEM_BUILD_APPS)
