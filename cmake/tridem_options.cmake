@@ -24,3 +24,8 @@ function(tridem_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                                            -Wno-sign-conversion)
 endfunction()
+
+# libFuzzer needs the code under test instrumented for coverage, not only the harness.
+if(TRIDEM_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
