@@ -1,1 +1,901 @@
-// being written
+// Narrow phase: contact elements, patches and their persistence (SPEC §2). See the header for the
+// pipeline; this file says why each step is the way it is.
+#include "tridem/collision/narrow_phase.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <limits>
+
+#include "tridem/geometry/closest_points.hpp"
+
+namespace tridem {
+namespace {
+
+using narrow_phase_detail::Element;
+using narrow_phase_detail::ElementKind;
+using narrow_phase_detail::MatchCandidate;
+
+// Elements (and patches) whose normals are within 60 degrees may merge (or continue).
+constexpr double kNormalAgreement = 0.5;
+// |cos| under which a face counts as edge-on to a gap direction: round-off on a perpendicular
+// face (a cube's side face over a floor) must not make it "back-facing".
+constexpr double kFacingTolerance = 1e-9;
+// Barycentric margin for "the closest point lies strictly inside the triangle" (sphere–mesh):
+// a point on a shared edge or vertex of two coplanar triangles must count as on the boundary.
+constexpr double kInteriorTolerance = 1e-9;
+// Relative tie tolerance between a front and a behind sphere element at the same closest point.
+constexpr double kTieTolerance = 1e-12;
+// Region boxes are grown by this fraction of the triangles' size on top of ε/2: clipped overlap
+// polygons of neighbouring elements share edges that are computed twice and may differ in the
+// last bits.
+constexpr double kRegionTolerance = 1e-9;
+constexpr double kDepthSlackFraction = 0.1;  // of NarrowPhaseParams::length_scale
+constexpr std::uint32_t kNone = 0xffffffffu;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+Vec3 unit_normal(const Triangle& t) { return normalized(area_normal(t)); }
+
+// ---------------------------------------------------------------------------------------------
+// Boxes.
+
+// Lower bound of the distance between the boxes (<= 0 when they overlap): the largest gap
+// along an axis.
+double box_gap(const Aabb& a, const Aabb& b) {
+  double g = -kInf;
+  for (int i = 0; i < 3; ++i) g = std::max({g, a.min[i] - b.max[i], b.min[i] - a.max[i]});
+  return g;
+}
+bool boxes_touch(const Aabb& a, const Aabb& b) {
+  for (int i = 0; i < 3; ++i)
+    if (a.min[i] > b.max[i] || b.min[i] > a.max[i]) return false;
+  return true;
+}
+Aabb triangle_box(const Triangle& t) {
+  return {cwise_min(cwise_min(t.a, t.b), t.c), cwise_max(cwise_max(t.a, t.b), t.c)};
+}
+double largest_extent(const Aabb& b) {
+  return std::max({b.max.x - b.min.x, b.max.y - b.min.y, b.max.z - b.min.z});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Overlap polygons.
+
+// A convex polygon: a triangle cut by at most four planes has at most 7 corners. The capacity
+// is larger so that a numerically non-convex sliver (round-off) can never overflow it.
+struct Polygon {
+  static constexpr int kCapacity = 16;
+  std::array<Vec3, kCapacity> v;
+  int n = 0;
+};
+
+// Sutherland & Hodgman, "Reentrant polygon clipping", CACM 17(1), 1974: keeps the part of the
+// polygon with dot(m, x) <= offset, walking its edges once (fixed-size storage, no allocation).
+void clip(Polygon& p, const Vec3& m, double offset) {
+  if (p.n == 0) return;
+  std::array<Vec3, Polygon::kCapacity> out;
+  int n = 0;
+  Vec3 s = p.v[p.n - 1];
+  double ds = dot(m, s) - offset;
+  for (int i = 0; i < p.n; ++i) {
+    const Vec3 e = p.v[i];
+    const double de = dot(m, e) - offset;
+    if ((ds <= 0.0) != (de <= 0.0) && n < Polygon::kCapacity)
+      out[n++] = s + (e - s) * (ds / (ds - de));
+    if (de <= 0.0 && n < Polygon::kCapacity) out[n++] = e;
+    s = e;
+    ds = de;
+  }
+  for (int i = 0; i < n; ++i) p.v[i] = out[i];
+  p.n = n;
+}
+
+// The part of t over `base` (inside base's prism along its unit normal nb) and at most `range`
+// above base's plane. No lower bound: a part below the plane is overlap, which counts.
+Polygon clip_over(const Triangle& t, const Triangle& base, const Vec3& nb, double range) {
+  Polygon p;
+  p.v[0] = t.a, p.v[1] = t.b, p.v[2] = t.c;
+  p.n = 3;
+  const Vec3 c[3] = {base.a, base.b, base.c};
+  for (int i = 0; i < 3 && p.n > 0; ++i) {
+    const Vec3 m = cross(c[(i + 1) % 3] - c[i], nb);  // outward side normal (base is CCW about nb)
+    clip(p, m, dot(m, c[i]));
+  }
+  clip(p, nb, dot(nb, base.a) + range);
+  return p;
+}
+
+// Area of a planar polygon counter-clockwise about the unit normal n, and area × centroid, by a
+// fan from its first corner (Bashein & Detmer, Graphics Gems IV, 1994).
+void polygon_moments(const Polygon& p, const Vec3& n, double& area, Vec3& moment) {
+  area = 0.0;
+  moment = {0.0, 0.0, 0.0};
+  for (int i = 1; i + 1 < p.n; ++i) {
+    const double a = 0.5 * dot(cross(p.v[i] - p.v[0], p.v[i + 1] - p.v[0]), n);
+    area += a;
+    moment += a * ((p.v[0] + p.v[i] + p.v[i + 1]) / 3.0);
+  }
+  if (!(area > 0.0)) area = 0.0, moment = {0.0, 0.0, 0.0};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Elements.
+
+// The signed distance of the two triangles along the unit direction n: −s* with s* the largest s
+// for which a + s n = b has a solution (a in A, b in B), i.e. where the ray s n leaves the
+// Minkowski difference M = B − A; +inf if the ray misses M (their shadows along n do not overlap:
+// moving A along n never touches B). M is the intersection of its supporting half-spaces
+// m·x <= max b·m − min a·m over the facet normals of M — the face normals, the 9 edge × edge
+// directions and, for the flat M of parallel triangles, the in-plane normals e × n of all edges
+// (the 2D separating axes of the shadows) — so s* = min over m with m·n > 0 of
+// (max b·m − min a·m)/(m·n), the ray enters at the max over m·n < 0, and every m ⊥ n must show
+// overlapping intervals (Gilbert & Foo 1990; van den Bergen, "Collision Detection in Interactive
+// 3D Environments", §4.3.4, ray cast against the Minkowski difference).
+// Why not min a·n − max b·n alone (that axis is one of the terms, so this is never deeper): that
+// 1-D projection reaches the far corners of a large triangle; with a remembered normal tilted by θ
+// against a floor triangle of size L it is ~L sin θ too deep. When both agree to round-off the
+// plain projection is returned, so an axis-aligned depth stays exact to the bit.
+double directional_separation(const Triangle& a, const Triangle& b, const Vec3& n) {
+  const Vec3 ea[3] = {a.b - a.a, a.c - a.b, a.a - a.c};
+  const Vec3 eb[3] = {b.b - b.a, b.c - b.b, b.a - b.c};
+  // The axis n itself (m·n = 1): exit −(min a·n − max b·n), entry max... exactly.
+  const double an[3] = {dot(a.a, n), dot(a.b, n), dot(a.c, n)};
+  const double bn[3] = {dot(b.a, n), dot(b.b, n), dot(b.c, n)};
+  const double plain = std::min({an[0], an[1], an[2]}) - std::max({bn[0], bn[1], bn[2]});
+  double exit = kInf;
+  double entry = std::min({bn[0], bn[1], bn[2]}) - std::max({an[0], an[1], an[2]});
+  auto axis = [&](const Vec3& m) {
+    const double c = dot(m, n);
+    const double a0 = dot(a.a, m), a1 = dot(a.b, m), a2 = dot(a.c, m);
+    const double b0 = dot(b.a, m), b1 = dot(b.b, m), b2 = dot(b.c, m);
+    const double amin = std::min({a0, a1, a2}), amax = std::max({a0, a1, a2});
+    const double bmin = std::min({b0, b1, b2}), bmax = std::max({b0, b1, b2});
+    if (c > 0.0) {
+      exit = std::min(exit, (bmax - amin) / c);
+      entry = std::max(entry, (bmin - amax) / c);
+    } else if (c < 0.0) {
+      exit = std::min(exit, (bmin - amax) / c);
+      entry = std::max(entry, (bmax - amin) / c);
+    } else if (amin > bmax || bmin > amax) {
+      entry = kInf;  // separated across the ray: it misses M
+    }
+  };
+  // Face normals and edge × edge directions, unless their direction is noise (the kernel's
+  // sin² > 1e-16 rule) or they are exactly parallel to n (they repeat the plain projection).
+  auto facet = [&](const Vec3& m, double scale2) {
+    if (norm2(m) > 1e-16 * scale2 && norm2(cross(m, n)) > 0.0) axis(m);
+  };
+  for (int i = 0; i < 3; ++i) {
+    const Vec3 la = cross(ea[i], n), lb = cross(eb[i], n);  // the shadows' edge normals
+    if (norm2(la) > 0.0) axis(la);
+    if (norm2(lb) > 0.0) axis(lb);
+  }
+  facet(cross(ea[0], a.c - a.a), norm2(ea[0]) * norm2(ea[2]));
+  facet(cross(eb[0], b.c - b.a), norm2(eb[0]) * norm2(eb[2]));
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) facet(cross(ea[i], eb[j]), norm2(ea[i]) * norm2(eb[j]));
+  const double depth = -plain;  // the exit along m = n
+  const double s = std::min(exit, depth);
+  if (entry > s) return kInf;
+  // Equal to round-off: the plain projection, exact for an axis-aligned n.
+  if (depth - s <= 1e-12 * std::max(std::fabs(depth), std::fabs(s))) return plain;
+  return -s;
+}
+
+// A deep element takes the remembered normal along which it separates most (the separating-axis
+// test restricted to the remembered axes: in a corner a pair pressed into the floor picks the
+// floor's normal, one pressed into the wall the wall's) among those it may continue: its shadow
+// along it must meet the other triangle, and its depth along it must not exceed
+// max(previous depth, own depth) by more than `slack`.
+bool assign_remembered(Element& e, const Triangle& ta, const Triangle& tb,
+                       std::span<const PreviousPatch> previous, double slack) {
+  int best = -1;
+  double best_sep = 0.0;
+  for (std::size_t k = 0; k < previous.size(); ++k) {
+    const Vec3& n = previous[k].normal;
+    if (!(norm2(n) > 0.0)) continue;
+    const double sep = directional_separation(ta, tb, n);
+    if (!(sep < kInf)) continue;  // its shadow along n misses: no contact along n
+    const double floor = std::min({previous[k].distance, e.distance, 0.0}) - slack;
+    if (sep >= floor && (best < 0 || sep > best_sep)) best = static_cast<int>(k), best_sep = sep;
+  }
+  if (best < 0) return false;
+  e.normal = previous[static_cast<std::size_t>(best)].normal;
+  e.distance = best_sep;
+  e.previous = best;
+  return true;
+}
+
+// Overlap polygons and region of a mesh–mesh element (SPEC §2: a facing face pair contributes its
+// clipped overlap polygons, never a tie point). P_A is ta clipped to tb's prism and to "height
+// above tb <= ε", P_B the same with the roles swapped; both are independent of the element's
+// normal. The region (for grouping) is the box of both polygons and the closest points: the
+// polygons of neighbouring pairs tile the band of width ε where the bodies meet.
+void clip_element(Element& e, const Triangle& ta, const Triangle& tb, double range) {
+  const Polygon pa = clip_over(ta, tb, e.face_b, range);
+  const Polygon pb = clip_over(tb, ta, e.face_a, range);
+  Aabb region{cwise_min(e.on_a, e.on_b), cwise_max(e.on_a, e.on_b)};
+  for (int i = 0; i < pa.n; ++i)
+    region.min = cwise_min(region.min, pa.v[i]), region.max = cwise_max(region.max, pa.v[i]);
+  for (int i = 0; i < pb.n; ++i)
+    region.min = cwise_min(region.min, pb.v[i]), region.max = cwise_max(region.max, pb.v[i]);
+  double area_a = 0.0, area_b = 0.0;
+  Vec3 moment_a{}, moment_b{};
+  polygon_moments(pa, e.face_a, area_a, moment_a);
+  polygon_moments(pb, e.face_b, area_b, moment_b);
+  e.overlap_area = area_a + area_b;
+  e.overlap_moment = moment_a + moment_b;
+  const double size = std::max(largest_extent(triangle_box(ta)), largest_extent(triangle_box(tb)));
+  const double g = 0.5 * range + kRegionTolerance * size;
+  e.region = {region.min - Vec3{g, g, g}, region.max + Vec3{g, g, g}};
+}
+
+// Weight and weighted point from the element's normal: w = ½(|P_A| + |P_B|)·(−n_a·n_b), point =
+// (|P_A| c_A + |P_B| c_B)/(|P_A| + |P_B|), in the gap. Only faces that face each other across the
+// gap carry weight (n_a·n < 0 < n_b·n): a face turned away from the other body — the upper face
+// at a sharp edge, the far side of a thin plate — cannot carry a flat contact. The factor
+// −n_a·n_b is the projected area: perpendicular faces give nothing.
+void weigh_element(Element& e) {
+  const double facing = -dot(e.face_a, e.face_b);
+  if (dot(e.face_a, e.normal) < 0.0 && dot(e.face_b, e.normal) > 0.0 && facing > 0.0) {
+    e.weight = 0.5 * e.overlap_area * facing;
+    e.weighted_point = (0.5 * facing) * e.overlap_moment;
+  } else {
+    e.weight = 0.0;
+    e.weighted_point = {0.0, 0.0, 0.0};
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Grouping.
+
+std::uint32_t find(std::vector<std::uint32_t>& parent, std::uint32_t i) {
+  std::uint32_t r = i;
+  while (parent[r] != r) r = parent[r];
+  while (parent[i] != r) {
+    const std::uint32_t next = parent[i];
+    parent[i] = r;
+    i = next;
+  }
+  return r;
+}
+// The smaller index becomes the root, so a set's root is its smallest element: deterministic.
+void unite(std::vector<std::uint32_t>& parent, std::uint32_t a, std::uint32_t b) {
+  const std::uint32_t ra = find(parent, a), rb = find(parent, b);
+  if (ra < rb) parent[rb] = ra;
+  if (rb < ra) parent[ra] = rb;
+}
+
+// Key of "element i touches vertex v of body `side`": sorting brings the elements that share a
+// vertex together (no hash map: the order is the same on every run).
+std::uint64_t vertex_key(std::uint32_t side, std::uint32_t vertex, std::uint32_t element) {
+  assert(vertex < 0x80000000u);
+  return (static_cast<std::uint64_t>(side) << 63) | (static_cast<std::uint64_t>(vertex) << 32) |
+         element;
+}
+
+// Calls link(p, q), p < q, for every two elements that share a vertex (keys sorted).
+template <class Link>
+void for_each_vertex_sharing_pair(const std::vector<std::uint64_t>& keys, Link&& link) {
+  std::size_t i = 0;
+  while (i < keys.size()) {
+    std::size_t j = i + 1;
+    while (j < keys.size() && (keys[j] >> 32) == (keys[i] >> 32)) ++j;
+    for (std::size_t q = i + 1; q < j; ++q)
+      for (std::size_t p = i; p < q; ++p)
+        link(static_cast<std::uint32_t>(keys[p]), static_cast<std::uint32_t>(keys[q]));
+    i = j;
+  }
+}
+
+// Numbers the groups by their smallest element (root_of(root) == root for every root) and
+// lists the members of each group in ascending order.
+template <class RootOf>
+void collect_groups(NarrowPhaseScratch& s, std::uint32_t n, RootOf&& root_of) {
+  s.group_of.assign(n, kNone);
+  s.root.clear();
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const std::uint32_t r = root_of(i);
+    if (s.group_of[r] == kNone) {
+      s.group_of[r] = static_cast<std::uint32_t>(s.root.size());
+      s.root.push_back(r);
+    }
+    s.group_of[i] = s.group_of[r];
+  }
+  const auto groups = static_cast<std::uint32_t>(s.root.size());
+  s.group_start.assign(groups + 1, 0);
+  for (std::uint32_t i = 0; i < n; ++i) ++s.group_start[s.group_of[i] + 1];
+  for (std::uint32_t g = 0; g < groups; ++g) s.group_start[g + 1] += s.group_start[g];
+  s.members.resize(n);
+  s.cursor.assign(s.group_start.begin(), s.group_start.end() - 1);
+  for (std::uint32_t i = 0; i < n; ++i) s.members[s.cursor[s.group_of[i]]++] = i;
+}
+
+// A fresh overlap (deep elements with no remembered normal, or that rejected it: see
+// assign_remembered). The SAT of one triangle pair is not the bodies' depth:
+// the side triangle of a cube sunk into a tessellated floor overlaps the small floor triangle it
+// pierces least along some tilted edge–edge axis, or along a horizontal axis at depth ~0 when the
+// side face lies on a grid line; and the cube's bottom triangles, wholly inside the floor, have
+// no SAT at all. So the deep elements (intersecting, or wholly behind a face) are taken by
+// connected components (sharing a vertex, regions touching) and each component votes: among its
+// elements' SAT axes and face normals (n_b, −n_a), the axis that most elements accept is chosen
+// (ties: the larger least separation) and its acceptors are measured along it, d = min a·n −
+// max b·n (directional_separation), as if it were remembered; the others vote again. An element
+// accepts an axis if its separation along it is no deeper than its own signed distance by more than
+// ε + ¼ min(triangle sizes): a fresh overlap is shallow (one step of motion), so a pair that
+// overlaps a good part of a triangle along the axis belongs to another contact (the wall, when a
+// cube is pushed into a floor and a wall at once). Leftover intersecting elements keep their own
+// SAT; leftover elements wholly behind a face, and components with no intersecting element (the
+// far side of a thin plate), are no contact. Returns true if elements were dropped (marked by
+// kind = behind and previous = -2).
+bool fresh_overlap_normals(NarrowPhaseScratch& s, const MeshView& mesh_a, const MeshView& mesh_b,
+                           double range) {
+  const auto n = static_cast<std::uint32_t>(s.elements.size());
+  auto deep = [&](std::uint32_t i) {
+    return s.elements[i].kind != ElementKind::separated && s.elements[i].previous < 0;
+  };
+  bool any = false;
+  for (std::uint32_t i = 0; i < n; ++i) any |= deep(i);
+  if (!any) return false;
+  s.parent.resize(n);
+  for (std::uint32_t i = 0; i < n; ++i) s.parent[i] = i;
+  for_each_vertex_sharing_pair(s.keys, [&](std::uint32_t p, std::uint32_t q) {
+    if (!deep(p) || !deep(q) || find(s.parent, p) == find(s.parent, q)) return;
+    if (boxes_touch(s.elements[p].region, s.elements[q].region)) unite(s.parent, p, q);
+  });
+  s.group_keys.clear();
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (deep(i)) s.group_keys.push_back((static_cast<std::uint64_t>(find(s.parent, i)) << 32) | i);
+  std::sort(s.group_keys.begin(), s.group_keys.end());
+  s.previous_taken.assign(n, 0);  // 1: measured along a voted axis
+  auto less = [](const Vec3& a, const Vec3& b) {
+    return a.x != b.x ? a.x < b.x : (a.y != b.y ? a.y < b.y : a.z < b.z);
+  };
+  auto element = [&](std::size_t k) -> Element& {
+    return s.elements[static_cast<std::uint32_t>(s.group_keys[k])];
+  };
+  auto tolerance = [&](const Element& e) {
+    return range + 0.25 * std::min(largest_extent(triangle_box(mesh_a.triangle(e.ta))),
+                                   largest_extent(triangle_box(mesh_b.triangle(e.tb))));
+  };
+  bool dropped = false;
+  std::size_t i = 0;
+  while (i < s.group_keys.size()) {
+    std::size_t j = i + 1;
+    while (j < s.group_keys.size() && (s.group_keys[j] >> 32) == (s.group_keys[i] >> 32)) ++j;
+    bool intersecting = false;
+    for (std::size_t k = i; k < j; ++k)
+      intersecting |= element(k).kind == ElementKind::intersecting;
+    while (intersecting) {
+      s.axes.clear();
+      for (std::size_t k = i; k < j; ++k) {
+        const Element& e = element(k);
+        if (s.previous_taken[s.group_keys[k] & 0xffffffffu]) continue;
+        if (e.kind == ElementKind::intersecting) s.axes.push_back(e.normal);
+        s.axes.push_back(e.face_b);
+        s.axes.push_back(-e.face_a);
+      }
+      if (s.axes.empty()) break;
+      std::sort(s.axes.begin(), s.axes.end(), less);
+      s.axes.erase(std::unique(s.axes.begin(), s.axes.end()), s.axes.end());
+      Vec3 best_axis{};
+      std::size_t best_count = 0;
+      double best_least = -kInf;
+      for (const Vec3& axis : s.axes) {
+        if (!(norm2(axis) > 0.0)) continue;
+        std::size_t count = 0;
+        double least = kInf;
+        for (std::size_t k = i; k < j; ++k) {
+          const Element& e = element(k);
+          if (s.previous_taken[s.group_keys[k] & 0xffffffffu]) continue;
+          const double sep =
+              directional_separation(mesh_a.triangle(e.ta), mesh_b.triangle(e.tb), axis);
+          if (sep < kInf && sep >= e.distance - tolerance(e)) ++count, least = std::min(least, sep);
+        }
+        if (count > best_count || (count == best_count && count > 0 && least > best_least))
+          best_axis = axis, best_count = count, best_least = least;
+      }
+      if (best_count == 0) break;
+      for (std::size_t k = i; k < j; ++k) {
+        Element& e = element(k);
+        if (s.previous_taken[s.group_keys[k] & 0xffffffffu]) continue;
+        const double sep =
+            directional_separation(mesh_a.triangle(e.ta), mesh_b.triangle(e.tb), best_axis);
+        if (!(sep < kInf && sep >= e.distance - tolerance(e))) continue;
+        e.normal = best_axis;
+        e.distance = sep;
+        s.previous_taken[s.group_keys[k] & 0xffffffffu] = 1;
+      }
+    }
+    for (std::size_t k = i; k < j; ++k) {
+      Element& e = element(k);
+      if (e.kind == ElementKind::behind && !s.previous_taken[s.group_keys[k] & 0xffffffffu])
+        e.previous = -2, dropped = true;
+    }
+    i = j;
+  }
+  return dropped;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Patches.
+
+// SPEC §2: normal = normalised Σ w n, point = Σ w p / Σ w, distance = min d, area = Σ w. A group
+// without area (edge-on faces, point and edge contacts only) falls back to weights ε − d (the
+// penetration, so the deepest element dominates) and the closest points' midpoints.
+PatchGeometry aggregate(const std::vector<Element>& elements, std::span<const std::uint32_t> group,
+                        double range) {
+  PatchGeometry p;
+  double w = 0.0, dmin = kInf;
+  Vec3 wn{0.0, 0.0, 0.0}, wp{0.0, 0.0, 0.0};
+  std::uint32_t deepest = group[0];
+  for (const std::uint32_t i : group) {
+    const Element& e = elements[i];
+    w += e.weight;
+    wn += e.weight * e.normal;
+    wp += e.weighted_point;
+    if (e.distance < dmin) dmin = e.distance, deepest = i;
+  }
+  if (w > 0.0) {
+    p.normal = normalized(wn);
+    p.point = wp / w;
+    p.area = w;
+  } else {
+    double u = 0.0;
+    wn = wp = {0.0, 0.0, 0.0};
+    for (const std::uint32_t i : group) u += std::max(0.0, range - elements[i].distance);
+    for (const std::uint32_t i : group) {
+      const Element& e = elements[i];
+      const double ui = u > 0.0 ? std::max(0.0, range - e.distance) : 1.0;
+      wn += ui * e.normal;
+      wp += ui * (0.5 * (e.on_a + e.on_b));
+    }
+    p.normal = normalized(wn);
+    p.point = wp / (u > 0.0 ? u : static_cast<double>(group.size()));
+  }
+  if (!(norm2(p.normal) > 0.0)) p.normal = elements[deepest].normal;
+  p.distance = dmin;
+  p.elements = static_cast<std::uint32_t>(group.size());
+  return p;
+}
+
+// Each new patch continues at most one previous patch and vice versa. One old and one new patch
+// match whenever they point the same way (n·n_prev > 0): a sliding or rolling body keeps its
+// spring however far the point moves. Otherwise greedy by score n·n_prev − |p − p_prev| / L
+// among pairs with n·n_prev >= cos 60° and |p − p_prev| <= L (L = length_scale; no distance
+// limit and the distance only breaking ties when L = 0). Ties go to the lower indices.
+void match_patches(std::span<const PatchGeometry> patches, std::span<const PreviousPatch> previous,
+                   double length_scale, NarrowPhaseScratch& s) {
+  s.match.assign(patches.size(), -1);
+  if (patches.empty() || previous.empty()) return;
+  if (patches.size() == 1 && previous.size() == 1) {
+    if (dot(patches[0].normal, previous[0].normal) > 0.0) s.match[0] = 0;
+    return;
+  }
+  s.match_candidates.clear();
+  for (std::size_t g = 0; g < patches.size(); ++g) {
+    for (std::size_t k = 0; k < previous.size(); ++k) {
+      const double c = dot(patches[g].normal, previous[k].normal);
+      if (!(c >= kNormalAgreement)) continue;
+      const double r = distance(patches[g].point, previous[k].point);
+      if (length_scale > 0.0 && !(r <= length_scale)) continue;
+      const double score = length_scale > 0.0 ? c - r / length_scale : c;
+      s.match_candidates.push_back(
+          {score, static_cast<std::uint32_t>(g), static_cast<std::uint32_t>(k)});
+    }
+  }
+  std::sort(s.match_candidates.begin(), s.match_candidates.end(),
+            [&](const MatchCandidate& x, const MatchCandidate& y) {
+              if (x.score != y.score) return x.score > y.score;
+              const double rx = distance(patches[x.patch].point, previous[x.previous].point);
+              const double ry = distance(patches[y.patch].point, previous[y.previous].point);
+              if (rx != ry) return rx < ry;
+              if (x.patch != y.patch) return x.patch < y.patch;
+              return x.previous < y.previous;
+            });
+  s.previous_taken.assign(previous.size(), 0);
+  for (const MatchCandidate& m : s.match_candidates) {
+    if (s.match[m.patch] >= 0 || s.previous_taken[m.previous]) continue;
+    s.match[m.patch] = static_cast<std::int32_t>(m.previous);
+    s.previous_taken[m.previous] = 1;
+  }
+}
+
+void sorted_unique(std::vector<std::uint64_t>& keys) {
+  if (!std::is_sorted(keys.begin(), keys.end())) std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+}
+
+bool have_boxes(const MeshView& m) {
+  return !m.triangle_boxes.empty() && m.triangle_boxes.size() == m.triangles.size();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+bool sphere_sphere(const Vec3& centre_a, double radius_a, const Vec3& centre_b, double radius_b,
+                   double range, PatchGeometry& out) {
+  // Every operation is componentwise or symmetric in A and B, so the results are exactly
+  // antisymmetric under the swap (a − b = −(b − a) in IEEE arithmetic; R_A + R_B = R_B + R_A;
+  // (−n)·(−s) = n·s) and exactly equivariant under x -> −x (rounding is sign-symmetric).
+  const Vec3 delta = centre_a - centre_b;
+  const double length = norm(delta);
+  const double d = length - (radius_a + radius_b);
+  if (!(d < range)) return false;
+  const Vec3 n = length > 0.0 ? delta / length : Vec3{0.0, 0.0, 1.0};
+  out = PatchGeometry{};
+  out.normal = n;
+  out.distance = d;
+  // Midway between the surface points c_A − R_A n and c_B + R_B n: in the gap, d/2 off each.
+  out.point = 0.5 * (centre_a + centre_b) + n * (0.5 * (radius_b - radius_a));
+  out.area = 0.0;
+  out.elements = 1;
+  out.previous = -1;
+  return true;
+}
+
+void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
+                 std::span<const std::uint32_t> candidate_triangles,
+                 const NarrowPhaseParams& params, std::span<const PreviousPatch> previous,
+                 NarrowPhaseScratch& scratch, std::vector<PatchGeometry>& out) {
+  NarrowPhaseScratch& s = scratch;
+  const double range = params.range;
+  s.keys.clear();
+  for (const std::uint32_t t : candidate_triangles) s.keys.push_back(t);
+  sorted_unique(s.keys);
+
+  // Elements: the analytic signed distance to each triangle (closest point q, v = c − q). A
+  // centre behind the face's plane is inside the body: d = −|v| − R with the normal −v/|v|
+  // pointing out of the face, so the normal stays put as the centre crosses the plane.
+  const bool boxes = have_boxes(mesh);
+  const Aabb sphere_box{centre - Vec3{radius, radius, radius},
+                        centre + Vec3{radius, radius, radius}};
+  s.elements.clear();
+  // The nearest front distance over all candidates, in range or not: the side rule below needs
+  // it (outside a granulate, its nearest face may be just out of range while a far face, behind
+  // whose plane the centre lies, is "in range" at d = −|v| − R).
+  double far_front = kInf;
+  for (const std::uint64_t key : s.keys) {
+    const auto t = static_cast<std::uint32_t>(key);
+    if (boxes && box_gap(sphere_box, mesh.triangle_boxes[t]) > range) continue;
+    const Triangle tri = mesh.triangle(t);
+    const Vec3 q = closest_point_on_triangle(centre, tri);
+    const Vec3 v = centre - q;
+    const double len = norm(v);
+    const Vec3 big_n = area_normal(tri);
+    const Vec3 nt = normalized(big_n);
+    Element e;
+    e.tb = t;
+    e.on_b = q;
+    if (len > 0.0 && dot(v, nt) >= 0.0) {
+      e.distance = len - radius;
+      e.normal = v / len;
+    } else if (len > 0.0) {
+      e.distance = -len - radius;
+      e.normal = -v / len;
+      e.kind = ElementKind::behind;
+    } else {
+      if (!(norm2(nt) > 0.0)) continue;  // the centre on a degenerate triangle: no direction
+      e.distance = -radius;
+      e.normal = nt;
+      e.kind = ElementKind::behind;
+    }
+    if (!(e.distance < range)) {
+      if (e.kind == ElementKind::separated) far_front = std::min(far_front, len);
+      continue;
+    }
+    e.on_a = centre - radius * e.normal;
+    // Barycentric coordinates of q (areas of the sub-triangles over the whole).
+    const double nn = norm2(big_n);
+    if (nn > 0.0) {
+      const double la = dot(cross(tri.b - q, tri.c - q), big_n) / nn;
+      const double lb = dot(cross(tri.c - q, tri.a - q), big_n) / nn;
+      e.interior = std::min({la, lb, 1.0 - la - lb}) > kInteriorTolerance;
+    }
+    s.elements.push_back(e);
+  }
+  // Memory first (SPEC §2: a continued contact never flips). An element that points against a
+  // remembered normal while its closest point lies within R of that patch's point is the same
+  // contact seen from the far side — the centre has passed a thin wall's mid-plane or the wall
+  // itself — and is measured along the remembered normal: d = (c − q)·n_prev − R. A genuine
+  // contact on the opposite side (a sphere in a slot touching the other wall) lies ~2R away.
+  if (!previous.empty()) {
+    for (Element& e : s.elements) {
+      double best = kInf;
+      for (std::size_t k = 0; k < previous.size(); ++k) {
+        if (!(dot(e.normal, previous[k].normal) < 0.0)) continue;
+        const double r = distance(e.on_b, previous[k].point);
+        if (r <= radius && r < best) best = r, e.previous = static_cast<std::int32_t>(k);
+      }
+      if (e.previous < 0) continue;
+      e.normal = previous[static_cast<std::size_t>(e.previous)].normal;
+      e.distance = dot(centre - e.on_b, e.normal) - radius;
+      e.on_a = centre - radius * e.normal;
+    }
+    std::erase_if(s.elements, [&](const Element& e) { return !(e.distance < range); });
+  }
+  // Then the side of the centre. A behind element is the wrong side of an edge or a vertex when
+  // a front element is at least as near: outside a sharp convex edge (exterior angle > 90°) the
+  // centre is behind one face's plane while in front of the other's, at the same closest point;
+  // above a thin plate the far face is behind and farther. And inside the body only the nearest
+  // face counts (inside a thin plate the far face points the other way). The nearest feature
+  // decides (Bærentzen & Aanæs, IEEE TVCG 11(3), 2005). Remembered elements are exempt.
+  double nearest_front = far_front, nearest_behind = kInf;
+  for (const Element& e : s.elements) {
+    if (e.previous >= 0) continue;
+    const double len = distance(centre, e.on_b);
+    if (e.kind == ElementKind::separated) nearest_front = std::min(nearest_front, len);
+    if (e.kind == ElementKind::behind) nearest_behind = std::min(nearest_behind, len);
+  }
+  std::erase_if(s.elements, [&](const Element& e) {
+    if (e.previous >= 0 || e.kind != ElementKind::behind) return false;
+    const double len = distance(centre, e.on_b);
+    return nearest_front <= len * (1.0 + kTieTolerance) ||
+           nearest_behind < len * (1.0 - kTieTolerance);
+  });
+  const auto n = static_cast<std::uint32_t>(s.elements.size());
+  if (n == 0) return;
+
+  // Patches are the local minima of the distance over the surface: every element descends to its
+  // neighbour (shares a vertex) of least (d, triangle) if that is less than its own; the ends of
+  // the descent are the patches. An element whose closest point is strictly inside its triangle
+  // is a genuine face contact and always a minimum: a sphere in a groove touches both faces (two
+  // contacts) even when the faces are less than 60° apart, while on a tessellated plane (or any
+  // convex surface) only one triangle can contain the closest point, so one patch whatever the
+  // tessellation. No normal agreement is asked of a descent: an element with a strictly nearer
+  // neighbour is not a minimum, whatever its direction — the neighbour triangle of a sphere deep
+  // in a tessellated floor has its closest point on the shared edge, more than 60° off vertical.
+  auto less = [&](std::uint32_t x, std::uint32_t y) {
+    const Element &ex = s.elements[x], &ey = s.elements[y];
+    return ex.distance < ey.distance || (ex.distance == ey.distance && ex.tb < ey.tb);
+  };
+  s.parent.assign(n, kNone);
+  s.keys.clear();
+  for (std::uint32_t i = 0; i < n; ++i)
+    for (const std::uint32_t v : mesh.triangles[s.elements[i].tb])
+      s.keys.push_back(vertex_key(1, v, i));
+  std::sort(s.keys.begin(), s.keys.end());
+  auto offer = [&](std::uint32_t from, std::uint32_t to) {
+    if (s.elements[from].interior || !less(to, from)) return;
+    if (s.parent[from] == kNone || less(to, s.parent[from])) s.parent[from] = to;
+  };
+  if (params.convex_pair) {
+    // A sphere and a convex mesh: one contact, the nearest element.
+    std::uint32_t best = 0;
+    for (std::uint32_t i = 1; i < n; ++i)
+      if (less(i, best)) best = i;
+    for (std::uint32_t i = 0; i < n; ++i) s.parent[i] = i == best ? kNone : best;
+  } else {
+    for_each_vertex_sharing_pair(s.keys, [&](std::uint32_t p, std::uint32_t q) {
+      offer(p, q);
+      offer(q, p);
+    });
+  }
+  // Roots: descents strictly decrease (d, triangle), so they end. The group is numbered by its
+  // smallest element, not by its root.
+  s.group_of.assign(n, kNone);
+  auto root_of = [&](std::uint32_t i) {
+    while (s.parent[i] != kNone) i = s.parent[i];
+    return i;
+  };
+  s.root.clear();
+  std::vector<std::uint32_t>& group_of = s.group_of;
+  std::vector<std::uint32_t>& root_group = s.group_start;  // root element -> group, temporarily
+  root_group.assign(n, kNone);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const std::uint32_t r = root_of(i);
+    if (root_group[r] == kNone) {
+      root_group[r] = static_cast<std::uint32_t>(s.root.size());
+      s.root.push_back(r);
+    }
+    group_of[i] = root_group[r];
+  }
+  const auto groups = static_cast<std::uint32_t>(s.root.size());
+  s.patches.clear();
+  for (std::uint32_t g = 0; g < groups; ++g) {
+    const Element& e = s.elements[s.root[g]];
+    PatchGeometry p;
+    p.normal = e.normal;
+    p.distance = e.distance;
+    p.point = centre - p.normal * (radius + 0.5 * p.distance);
+    p.area = 0.0;
+    s.patches.push_back(p);
+  }
+  for (std::uint32_t i = 0; i < n; ++i) ++s.patches[group_of[i]].elements;
+
+  match_patches(s.patches, previous, params.length_scale, s);
+  for (std::uint32_t g = 0; g < groups; ++g) {
+    PatchGeometry p = s.patches[g];
+    const std::int32_t k = s.match[g];
+    if (k >= 0) {
+      const Vec3& np = previous[static_cast<std::size_t>(k)].normal;
+      // A continued patch never flips (the centre pushed through a thin wall): keep the
+      // remembered normal and measure along it.
+      if (dot(p.normal, np) < 0.0) {
+        p.normal = np;
+        p.distance = dot(centre - s.elements[s.root[g]].on_b, np) - radius;
+        p.point = centre - p.normal * (radius + 0.5 * p.distance);
+      }
+      p.previous = k;
+    }
+    out.push_back(p);
+  }
+}
+
+void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
+               std::span<const TrianglePair> candidates, const NarrowPhaseParams& params,
+               std::span<const PreviousPatch> previous, NarrowPhaseScratch& scratch,
+               std::vector<PatchGeometry>& out) {
+  NarrowPhaseScratch& s = scratch;
+  const double range = params.range;
+  const double slack =
+      params.length_scale > 0.0 ? range + kDepthSlackFraction * params.length_scale : kInf;
+
+  // Candidates sorted and deduplicated: the result does not depend on the caller's order.
+  s.keys.clear();
+  for (const TrianglePair& c : candidates)
+    s.keys.push_back((static_cast<std::uint64_t>(c.a) << 32) | c.b);
+  sorted_unique(s.keys);
+
+  const bool boxes = have_boxes(mesh_a) && have_boxes(mesh_b);
+  s.elements.clear();
+  for (const std::uint64_t key : s.keys) {
+    const auto a = static_cast<std::uint32_t>(key >> 32), b = static_cast<std::uint32_t>(key);
+    if (boxes && box_gap(mesh_a.triangle_boxes[a], mesh_b.triangle_boxes[b]) > range) continue;
+    const Triangle ta = mesh_a.triangle(a), tb = mesh_b.triangle(b);
+    const SignedClosestPoints c = signed_closest_points(ta, tb);
+    if (!(c.distance < range)) continue;
+    Element e;
+    e.ta = a;
+    e.tb = b;
+    e.distance = c.distance;
+    e.normal = c.normal;
+    e.on_a = c.on_a;
+    e.on_b = c.on_b;
+    e.face_a = unit_normal(ta);
+    e.face_b = unit_normal(tb);
+    if (c.intersecting) {
+      e.kind = ElementKind::intersecting;
+    } else if (dot(c.normal, e.face_a) > kFacingTolerance ||
+               dot(c.normal, e.face_b) < -kFacingTolerance) {
+      // The gap must lie in front of both faces (n_a·n <= 0 <= n_b·n). Otherwise the pair looks
+      // through a body: a triangle wholly inside the other body (pushed below a floor), or the
+      // far face of a thin part. For a genuine contact between convex features at least one
+      // triangle around each feature passes (−n lies in the feature's normal cone, a positive
+      // combination of its faces' normals), with the same distance.
+      e.kind = ElementKind::behind;
+    }
+    if (e.kind != ElementKind::separated) {
+      // Chicken and egg (the remembered normal is needed before grouping, which needs normals):
+      // deep elements are measured along a remembered normal *before* grouping, chosen by
+      // assign_remembered; after matching, those of a continued patch are re-measured along that
+      // patch's normal if they chose another. Deep elements with no usable memory vote for an
+      // axis (fresh_overlap_normals).
+      assign_remembered(e, ta, tb, previous, slack);
+      if (!(e.distance < range)) continue;
+    }
+    clip_element(e, ta, tb, range);
+    s.elements.push_back(e);
+  }
+  if (s.elements.empty()) return;
+
+  auto vertex_keys = [&] {
+    s.keys.clear();
+    for (std::uint32_t i = 0; i < s.elements.size(); ++i) {
+      for (const std::uint32_t v : mesh_a.triangles[s.elements[i].ta])
+        s.keys.push_back(vertex_key(0, v, i));
+      for (const std::uint32_t v : mesh_b.triangles[s.elements[i].tb])
+        s.keys.push_back(vertex_key(1, v, i));
+    }
+    std::sort(s.keys.begin(), s.keys.end());
+  };
+  vertex_keys();
+  if (fresh_overlap_normals(s, mesh_a, mesh_b, range)) {
+    std::erase_if(s.elements, [](const Element& e) { return e.previous == -2; });
+    if (s.elements.empty()) return;
+    vertex_keys();
+  }
+  for (Element& e : s.elements) weigh_element(e);
+  const auto n = static_cast<std::uint32_t>(s.elements.size());
+
+  // Grouping. Elements are neighbours when their A-triangles or their B-triangles share a vertex
+  // (the same triangle included) and their contact regions touch (so two feet of a concave body
+  // stay two contacts even when one large triangle reaches from one foot to the other).
+  //  1. Elements with weight (facing faces) join by union–find when their normals also agree
+  //     within 60° (a body wedged between two walls keeps two contacts).
+  //  2. An element without weight is attached to its best weighted neighbour (largest n·n', then
+  //     smallest d, then index), whatever the angle, without joining that neighbour's set to
+  //     anything else. Such elements are edge-on faces or pairs that meet across a seam: a bottom
+  //     triangle of a cube over one floor triangle and the neighbouring floor triangle have their
+  //     closest points across the shared edge, up to ~60° off vertical; a floor triangle beside a
+  //     sunken side face is 90° off. These are triangle-local artefacts of one flat contact,
+  //     which must neither make a patch of their own nor bridge two real contacts (the corner
+  //     edge of a cube pushed into a floor and a wall belongs to both). A genuine contact has
+  //     weight: at least one face at a vertex or edge of A faces B (−n lies in the feature's
+  //     normal cone), and its sliver within ε of B has area.
+  //  3. The remaining weightless elements (point and edge contacts, fresh overlaps) join among
+  //     themselves by union–find with normal agreement.
+  s.parent.resize(n);
+  s.target.assign(n, kNone);
+  for (std::uint32_t i = 0; i < n; ++i) s.parent[i] = i;
+  // Is x a better weighted neighbour than y for p?
+  auto better = [&](std::uint32_t p, std::uint32_t x, std::uint32_t y) {
+    const Element& e = s.elements[p];
+    const double cx = dot(e.normal, s.elements[x].normal), cy = dot(e.normal, s.elements[y].normal);
+    if (cx != cy) return cx > cy;
+    if (s.elements[x].distance != s.elements[y].distance)
+      return s.elements[x].distance < s.elements[y].distance;
+    return x < y;
+  };
+  auto offer_weighted = [&](std::uint32_t p, std::uint32_t q) {  // p weightless, q weighted
+    if (s.target[p] == kNone || better(p, q, s.target[p])) s.target[p] = q;
+  };
+  if (!params.convex_pair)
+    for_each_vertex_sharing_pair(s.keys, [&](std::uint32_t p, std::uint32_t q) {
+      const Element &ep = s.elements[p], &eq = s.elements[q];
+      const bool wp = ep.weight > 0.0, wq = eq.weight > 0.0;
+      if (wp && wq) {
+        if (find(s.parent, p) != find(s.parent, q) &&
+            dot(ep.normal, eq.normal) >= kNormalAgreement && boxes_touch(ep.region, eq.region))
+          unite(s.parent, p, q);
+        return;
+      }
+      if (!(wp || wq) || !boxes_touch(ep.region, eq.region)) return;
+      if (wq) offer_weighted(p, q);
+      if (wp) offer_weighted(q, p);
+    });
+  bool loose = false;  // weightless elements attached to nothing: step 3
+  for (std::uint32_t i = 0; i < n && !params.convex_pair; ++i)
+    loose |= !(s.elements[i].weight > 0.0) && s.target[i] == kNone;
+  if (loose)
+    for_each_vertex_sharing_pair(s.keys, [&](std::uint32_t p, std::uint32_t q) {
+      const Element &ep = s.elements[p], &eq = s.elements[q];
+      if (ep.weight > 0.0 || eq.weight > 0.0 || s.target[p] != kNone || s.target[q] != kNone)
+        return;
+      if (find(s.parent, p) != find(s.parent, q) && dot(ep.normal, eq.normal) >= kNormalAgreement &&
+          boxes_touch(ep.region, eq.region))
+        unite(s.parent, p, q);
+    });
+  s.cursor.resize(n);
+  for (std::uint32_t i = 0; i < n; ++i)
+    s.cursor[i] = params.convex_pair ? 0 : find(s.parent, s.target[i] != kNone ? s.target[i] : i);
+  std::vector<std::uint32_t>& parent = s.parent;
+  for (std::uint32_t i = 0; i < n; ++i) parent[i] = s.cursor[i];
+  collect_groups(s, n, [&](std::uint32_t i) { return parent[i]; });
+  const auto groups = static_cast<std::uint32_t>(s.root.size());
+  auto members = [&](std::uint32_t g) {
+    return std::span<const std::uint32_t>(s.members.data() + s.group_start[g],
+                                          s.group_start[g + 1] - s.group_start[g]);
+  };
+
+  s.patches.clear();
+  for (std::uint32_t g = 0; g < groups; ++g)
+    s.patches.push_back(aggregate(s.elements, members(g), range));
+  match_patches(s.patches, previous, params.length_scale, s);
+
+  for (std::uint32_t g = 0; g < groups; ++g) {
+    PatchGeometry p = s.patches[g];
+    const std::int32_t k = s.match[g];
+    if (k >= 0) {
+      const Vec3& np = previous[static_cast<std::size_t>(k)].normal;
+      bool changed = false;
+      for (const std::uint32_t i : members(g)) {
+        Element& e = s.elements[i];
+        if (e.kind == ElementKind::separated || e.previous < 0 || e.previous == k) continue;
+        const Triangle ta = mesh_a.triangle(e.ta), tb = mesh_b.triangle(e.tb);
+        e.normal = np;
+        e.distance = directional_separation(ta, tb, np);
+        e.previous = k;
+        weigh_element(e);
+        changed = true;
+      }
+      if (changed) p = aggregate(s.elements, members(g), range);
+      if (dot(p.normal, np) < 0.0) p.normal = np;  // a continued patch never flips
+      p.previous = k;
+    }
+    out.push_back(p);
+  }
+}
+
+}  // namespace tridem

@@ -2,12 +2,51 @@
 // patches out. The world owns the bodies, the candidate search and the patches' history.
 //
 // A contact *element* is a triangle pair (or a sphere and a triangle, or two spheres) within the
-// contact range ε. Elements of one body pair are grouped into *patches*: connected contact regions
-// (elements whose triangles share a vertex and whose normals agree within 60 degrees). Each patch
-// is one contact for the force law: one normal (from B towards A), one point, one signed
+// contact range ε. Elements of one body pair are grouped into *patches*: connected contact regions.
+// Each patch is one contact for the force law: one normal (from B towards A), one point, one signed
 // distance d (penetration δ = ε − d).
+//
+// Mesh–mesh, in order (the details and their reasons are in narrow_phase.cpp):
+//  1. Elements: every candidate pair (a, b) with exact signed distance d < ε
+//     (signed_closest_points). A separated pair whose gap lies behind one of its faces looks
+//     through a body (a triangle wholly inside the other body, the far face of a thin plate) and
+//     is "deep" like an intersecting pair.
+//  2. Deep elements are measured along a remembered normal n when `previous` patches exist:
+//     d = the signed distance of the two triangles along n (a ray cast in their Minkowski
+//     difference; min_k a_k·n − max_k b_k·n, bit for bit, when n is a face normal), so depth
+//     grows smoothly, never flips and never vanishes. Deep elements without a usable memory (none,
+//     or much deeper along it than their own depth: another contact) vote per connected component
+//     for the axis most of them accept among their SAT axes and face normals, and are measured
+//     along it — a stand-in for the bodies' penetration depth, since one triangle pair's SAT on a
+//     tessellated surface points anywhere. A component with no intersecting pair is no contact.
+//  3. Weight and point: a pair of faces that face each other contributes its overlap polygons
+//     (Sutherland–Hodgman clipping of each triangle by the other's prism and by "height ≤ ε"),
+//     weight ½(area P_A + area P_B)·(−n_a·n_b), point the polygons' area-weighted centroid.
+//  4. Grouping: elements are neighbours when their A-triangles or their B-triangles share a vertex
+//     and their contact regions (polygons and closest points, grown by ε/2) touch. Weighted
+//     elements join by union–find when their normals agree within 60°; a weightless element
+//     (edge-on faces, pairs across a seam of a flat surface) is attached to its best weighted
+//     neighbour without bridging; the rest join with normal agreement.
+//  5. Patch: normal = normalised Σ w n, point = Σ w p / Σ w, distance = min d, area = Σ w; a
+//     patch without area (point or edge contacts only) uses weights ε − d and the closest points.
+//  6. Persistence: each patch continues at most one previous patch (normal and point agreement);
+//     its deep elements are then measured along that patch's normal and it never flips.
+//
+// Sphere–mesh: an element per triangle (analytic signed distance); the nearest feature decides
+// inside/outside; patches are the local minima of d over the surface (a triangle containing the
+// closest point in its interior is always one; with convex_pair only the global one), point
+// c − n (R + d/2), area 0.
+//
+// Output order depends only on the input geometry: candidates are sorted and deduplicated first,
+// and patches are ordered by their smallest (a, b) (mesh–mesh) or smallest triangle (sphere–mesh).
+// No allocation once the scratch and `out` have grown to their working sizes.
+//
+// Candidates: the caller's boxes must be grown by at least ε. With ε = 0 a triangle wholly inside
+// the other body is then no candidate (its box does not reach the surface) and a flat overlap
+// has no area (its point falls back to the closest points); grow boxes by a small skin there.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -22,7 +61,7 @@ struct PatchGeometry {
   Vec3 normal{};          // unit, from B towards A
   Vec3 point{};           // world; in the gap, about d/2 off each surface
   double distance = 0.0;  // signed gap d: min over the patch's elements (< 0: surfaces overlap)
-  double area = 0.0;      // projected overlap area of near-parallel faces (0 for a point contact)
+  double area = 0.0;      // projected overlap area of facing faces (0 for a point/edge contact)
   std::uint32_t elements = 0;  // contact elements merged into the patch
   // Index into the `previous` patches passed in that this patch continues, or -1 for a new one.
   std::int32_t previous = -1;
@@ -30,44 +69,140 @@ struct PatchGeometry {
 
 // The previous step's patches of the same body pair: a patch is continued when it lies near and
 // points the same way. A continued patch measures overlap (d < 0) along its remembered normal,
-// so its normal never flips and its depth grows smoothly (SPEC §2).
+// so its normal never flips and its depth grows smoothly (SPEC §2). The normal must be a unit
+// vector; a world whose body B rotates should carry it with B (store it in B's frame).
 struct PreviousPatch {
   Vec3 normal{};
   Vec3 point{};
+  // The previous step's distance (PatchGeometry::distance). Bounds how much deeper an element
+  // may be along the remembered normal and still count as continuing it (see
+  // NarrowPhaseParams::length_scale); 0 if unknown.
+  double distance = 0.0;
+};
+
+struct NarrowPhaseParams {
+  double range = 0.0;  // contact range ε of the pair (m), >= 0
+  // A length (m) of the size of the smaller body of the pair, e.g. its bounding radius; 0 means
+  // "no limit" (not recommended). (1) A previous patch is continued only by a patch whose point
+  // lies within length_scale of its point (when the pair has more than one patch, old or new).
+  // (2) A deep element continues a remembered normal only if its depth along it exceeds
+  // max(previous depth, own depth) by less than ε + 0.1·length_scale: a pair that overlaps a
+  // whole triangle's height along the old normal is a new contact in another direction (e.g. at
+  // ε = 0 a cube resting on a floor slides into a wall), not the old contact grown deeper.
+  // Sphere–mesh uses the radius for its own memory rule; length_scale only for (1).
+  double length_scale = 0.0;
+  // Both bodies convex (granulates are convex hulls; the sphere counts as convex): then they touch
+  // in one connected region with one contact normal, and all elements make one patch. Without
+  // it, a deep overlap (beyond ε) of two convex meshes can show a small second patch where the
+  // band of elements wraps around an edge more than 60° away (measured: 2–12 % of steps for
+  // granulates overlapping by ~2ε while sliding; ~0.05 % within range).
+  bool convex_pair = false;
 };
 
 // A mesh placed in the world: world-space vertices and per-triangle world boxes (computed once per
-// step by the world), and the body's topology.
+// step by the world), and the body's topology. triangle_boxes may be empty (then no box pre-test).
 struct MeshView {
-  std::span<const Vec3> vertices;                            // world frame
-  std::span<const std::array<std::uint32_t, 3>> triangles;   // indices into vertices
-  std::span<const Aabb> triangle_boxes;                      // world frame, not grown
+  std::span<const Vec3> vertices;                           // world frame
+  std::span<const std::array<std::uint32_t, 3>> triangles;  // indices into vertices
+  std::span<const Aabb> triangle_boxes;                     // world frame, not grown
   Triangle triangle(std::uint32_t t) const {
     const auto& i = triangles[t];
     return {vertices[i[0]], vertices[i[1]], vertices[i[2]]};
   }
 };
 
-// Scratch memory reused between calls (no allocation in the step after warm-up).
-struct NarrowPhaseScratch;
-
-// Two spheres: at most one patch.
-bool sphere_sphere(const Vec3& centre_a, double radius_a, const Vec3& centre_b, double radius_b,
-                   double range, PatchGeometry& out);
-
-// A sphere (A) against the candidate triangles of a mesh (B). Appends patches to `out`.
-void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
-                 std::span<const std::uint32_t> candidate_triangles, double range,
-                 std::span<const PreviousPatch> previous, NarrowPhaseScratch& scratch,
-                 std::vector<PatchGeometry>& out);
-
-// Two meshes: candidate triangle pairs (a, b) whose range-grown boxes overlap. Appends patches.
+// Two meshes: candidate triangle pairs (a of A, b of B), e.g. those whose range-grown boxes
+// overlap. Duplicates and order do not matter.
 struct TrianglePair {
   std::uint32_t a, b;
 };
+
+namespace narrow_phase_detail {
+
+enum class ElementKind : std::uint8_t {
+  separated,     // apart, the gap in front of both faces: exact distance and normal
+  intersecting,  // the triangles share points: depth along a remembered or voted axis, or SAT
+  behind,        // apart, but the gap lies behind a face (inside a body): memory or vote only
+};
+
+// One contact element (a triangle pair, or the sphere and one triangle).
+struct Element {
+  std::uint32_t ta = 0, tb = 0;  // triangle of A (0 for a sphere) and of B
+  double distance = 0.0;         // signed d along `normal`
+  Vec3 normal{};                 // unit, from B towards A
+  Vec3 on_a{}, on_b{};           // closest points, or a common point when intersecting
+  Vec3 face_a{}, face_b{};       // unit outward normals of the two triangles (mesh–mesh)
+  double overlap_area = 0.0;     // |P_A| + |P_B|: areas of the clipped overlap polygons
+  Vec3 overlap_moment{};         // |P_A| c_A + |P_B| c_B (area × centroid)
+  double weight = 0.0;           // projected overlap area of the facing pair (mesh–mesh)
+  Vec3 weighted_point{};         // weight × the overlap polygons' centroid
+  Aabb region{};                 // box of the contact region, grown: adjacency test
+  std::int32_t previous = -1;    // previous patch whose normal `distance` is measured along
+  ElementKind kind = ElementKind::separated;
+  bool interior = false;  // sphere–mesh: the closest point lies strictly inside the triangle
+};
+
+struct MatchCandidate {
+  double score = 0.0;
+  std::uint32_t patch = 0, previous = 0;
+};
+
+}  // namespace narrow_phase_detail
+
+// Scratch memory reused between calls (no allocation in the step after warm-up). One per thread.
+struct NarrowPhaseScratch {
+  std::vector<std::uint64_t> keys;  // sorted candidates, then sorted (vertex, element) keys
+  std::vector<narrow_phase_detail::Element> elements;
+  std::vector<std::uint32_t> parent;  // union–find (mesh–mesh), descent pointers (sphere–mesh)
+  std::vector<std::uint32_t> group_of;     // element -> group
+  std::vector<std::uint32_t> group_start;  // group -> first index into members
+  std::vector<std::uint32_t> members;      // elements ordered by group
+  std::vector<std::uint32_t> cursor;       // fill positions while ordering members
+  std::vector<std::uint32_t> target;       // attachment of weightless elements (mesh–mesh)
+  std::vector<std::uint64_t> group_keys;   // (group, element), sorted: fresh overlap groups
+  std::vector<Vec3> axes;                  // candidate axes of a fresh overlap group
+  std::vector<PatchGeometry> patches;      // provisional patches
+  std::vector<std::uint32_t> root;         // group -> representative element (sphere–mesh)
+  std::vector<narrow_phase_detail::MatchCandidate> match_candidates;
+  std::vector<std::int32_t> match;  // group -> previous patch or -1
+  std::vector<std::uint8_t> previous_taken;
+};
+
+// Two spheres: at most one patch (returns false when d >= range). n = (c_A − c_B)/|c_A − c_B|,
+// d = |c_A − c_B| − (R_A + R_B), point = (c_A + c_B)/2 + n (R_B − R_A)/2. Swapping A and B
+// negates the normal and keeps the point and distance, bit for bit; mirroring both inputs in a
+// coordinate plane mirrors the output bit for bit. Coincident centres: normal +z (degenerate).
+bool sphere_sphere(const Vec3& centre_a, double radius_a, const Vec3& centre_b, double radius_b,
+                   double range, PatchGeometry& out);
+
+// A sphere (A) against the candidate triangles of a mesh (B). Appends patches to `out`. Each
+// patch is one local minimum of the sphere–surface distance: its element of minimum d, point
+// c − n (R + d/2), area 0.
+void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
+                 std::span<const std::uint32_t> candidate_triangles,
+                 const NarrowPhaseParams& params, std::span<const PreviousPatch> previous,
+                 NarrowPhaseScratch& scratch, std::vector<PatchGeometry>& out);
+
+// Two meshes. Appends patches to `out`.
 void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
-               std::span<const TrianglePair> candidates, double range,
+               std::span<const TrianglePair> candidates, const NarrowPhaseParams& params,
                std::span<const PreviousPatch> previous, NarrowPhaseScratch& scratch,
                std::vector<PatchGeometry>& out);
+
+// The draft's signatures: params = {range, length_scale = 0} (no distance limit on matching, no
+// depth limit on continuing a remembered normal).
+inline void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
+                        std::span<const std::uint32_t> candidate_triangles, double range,
+                        std::span<const PreviousPatch> previous, NarrowPhaseScratch& scratch,
+                        std::vector<PatchGeometry>& out) {
+  sphere_mesh(centre, radius, mesh, candidate_triangles, NarrowPhaseParams{range, 0.0}, previous,
+              scratch, out);
+}
+inline void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
+                      std::span<const TrianglePair> candidates, double range,
+                      std::span<const PreviousPatch> previous, NarrowPhaseScratch& scratch,
+                      std::vector<PatchGeometry>& out) {
+  mesh_mesh(mesh_a, mesh_b, candidates, NarrowPhaseParams{range, 0.0}, previous, scratch, out);
+}
 
 }  // namespace tridem
