@@ -1,7 +1,15 @@
 // tridem: DEM with triangle-mesh particles. The one header that reaches the whole public API.
 #pragma once
 
+#include "tridem/collision/aabb.hpp"
+#include "tridem/collision/broad_phase.hpp"
+#include "tridem/collision/bvh.hpp"
+#include "tridem/collision/narrow_phase.hpp"
+#include "tridem/contact/contact_law.hpp"
+#include "tridem/contact/material.hpp"
 #include "tridem/core/result.hpp"
+#include "tridem/dynamics/integrator.hpp"
+#include "tridem/dynamics/rigid_body.hpp"
 #include "tridem/geometry/closest_points.hpp"
 #include "tridem/geometry/generators.hpp"
 #include "tridem/geometry/mass_properties.hpp"
@@ -14,3 +22,4 @@
 #include "tridem/math/random.hpp"
 #include "tridem/math/vec3.hpp"
 #include "tridem/version.hpp"
+#include "tridem/world/world.hpp"

@@ -118,6 +118,29 @@ void polygon_moments(const Polygon& p, const Vec3& n, double& area, Vec3& moment
   if (!(area > 0.0)) area = 0.0, moment = {0.0, 0.0, 0.0};
 }
 
+// ∫ w dA and ∫ w x dA of a planar polygon (area measured about its unit normal n) for the linear
+// weight w(x) = range − dot(nb, x − origin), the penetration below `range` above the plane
+// (nb, origin). Exact for a linear weight on each fan triangle: ∫w = A (w0 + w1 + w2)/3 and
+// ∫w x = A/12 (Σ w_i x_i + (Σ w_i)(Σ x_i)) (the quadrature of a linear function times a linear
+// function over a triangle).
+void polygon_pressure(const Polygon& p, const Vec3& n, const Vec3& nb, const Vec3& origin,
+                      double range, double& pressure, Vec3& moment) {
+  pressure = 0.0;
+  moment = {0.0, 0.0, 0.0};
+  if (p.n < 3) return;
+  auto w = [&](const Vec3& x) { return std::max(0.0, range - dot(nb, x - origin)); };
+  const double w0 = w(p.v[0]);
+  for (int i = 1; i + 1 < p.n; ++i) {
+    const double a = 0.5 * dot(cross(p.v[i] - p.v[0], p.v[i + 1] - p.v[0]), n);
+    const double w1 = w(p.v[i]), w2 = w(p.v[i + 1]);
+    const double sw = w0 + w1 + w2;
+    pressure += a * sw / 3.0;
+    moment += (a / 12.0) *
+              (w0 * p.v[0] + w1 * p.v[i] + w2 * p.v[i + 1] + sw * (p.v[0] + p.v[i] + p.v[i + 1]));
+  }
+  if (!(pressure > 0.0)) pressure = 0.0, moment = {0.0, 0.0, 0.0};
+}
+
 // ---------------------------------------------------------------------------------------------
 // Elements.
 
@@ -225,6 +248,12 @@ void clip_element(Element& e, const Triangle& ta, const Triangle& tb, double ran
   polygon_moments(pb, e.face_b, area_b, moment_b);
   e.overlap_area = area_a + area_b;
   e.overlap_moment = moment_a + moment_b;
+  double press_a = 0.0, press_b = 0.0;
+  Vec3 pmom_a{}, pmom_b{};
+  polygon_pressure(pa, e.face_a, e.face_b, tb.a, range, press_a, pmom_a);
+  polygon_pressure(pb, e.face_b, e.face_a, ta.a, range, press_b, pmom_b);
+  e.overlap_pressure = press_a + press_b;
+  e.overlap_pressure_moment = pmom_a + pmom_b;
   const double size = std::max(largest_extent(triangle_box(ta)), largest_extent(triangle_box(tb)));
   const double g = 0.5 * range + kRegionTolerance * size;
   e.region = {region.min - Vec3{g, g, g}, region.max + Vec3{g, g, g}};
@@ -240,9 +269,14 @@ void weigh_element(Element& e) {
   if (dot(e.face_a, e.normal) < 0.0 && dot(e.face_b, e.normal) > 0.0 && facing > 0.0) {
     e.weight = 0.5 * e.overlap_area * facing;
     e.weighted_point = (0.5 * facing) * e.overlap_moment;
+    e.pressure = 0.5 * e.overlap_pressure * facing;
+    e.pressure_moment = (0.5 * facing) * e.overlap_pressure_moment;
+    e.face_normal = normalized(e.face_b - e.face_a);
   } else {
     e.weight = 0.0;
     e.weighted_point = {0.0, 0.0, 0.0};
+    e.pressure = 0.0;
+    e.pressure_moment = {0.0, 0.0, 0.0};
   }
 }
 
@@ -426,19 +460,23 @@ bool fresh_overlap_normals(NarrowPhaseScratch& s, const MeshView& mesh_a, const 
 PatchGeometry aggregate(const std::vector<Element>& elements, std::span<const std::uint32_t> group,
                         double range) {
   PatchGeometry p;
-  double w = 0.0, dmin = kInf;
-  Vec3 wn{0.0, 0.0, 0.0}, wp{0.0, 0.0, 0.0};
+  double w = 0.0, dmin = kInf, pw = 0.0;
+  Vec3 wn{0.0, 0.0, 0.0}, wp{0.0, 0.0, 0.0}, pm{0.0, 0.0, 0.0};
   std::uint32_t deepest = group[0];
   for (const std::uint32_t i : group) {
     const Element& e = elements[i];
     w += e.weight;
-    wn += e.weight * e.normal;
+    wn += e.weight * (e.weight > 0.0 ? e.face_normal : e.normal);
     wp += e.weighted_point;
+    pw += e.pressure;
+    pm += e.pressure_moment;
     if (e.distance < dmin) dmin = e.distance, deepest = i;
   }
   if (w > 0.0) {
     p.normal = normalized(wn);
-    p.point = wp / w;
+    // The centre of pressure; the area centroid when the faces just touch the range (no
+    // penetration anywhere yet).
+    p.point = pw > 0.0 ? pm / pw : wp / w;
     p.area = w;
   } else {
     double u = 0.0;
@@ -455,6 +493,7 @@ PatchGeometry aggregate(const std::vector<Element>& elements, std::span<const st
   }
   if (!(norm2(p.normal) > 0.0)) p.normal = elements[deepest].normal;
   p.distance = dmin;
+  p.force_distance = w > 0.0 ? range - pw / w : dmin;
   p.elements = static_cast<std::uint32_t>(group.size());
   return p;
 }
@@ -527,6 +566,7 @@ bool sphere_sphere(const Vec3& centre_a, double radius_a, const Vec3& centre_b, 
   out = PatchGeometry{};
   out.normal = n;
   out.distance = d;
+  out.force_distance = d;
   // Midway between the surface points c_A − R_A n and c_B + R_B n: in the gap, d/2 off each.
   out.point = 0.5 * (centre_a + centre_b) + n * (0.5 * (radius_b - radius_a));
   out.area = 0.0;
@@ -719,6 +759,7 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
       }
       p.previous = k;
     }
+    p.force_distance = p.distance;
     out.push_back(p);
   }
 }

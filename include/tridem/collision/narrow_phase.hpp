@@ -62,6 +62,14 @@ struct PatchGeometry {
   Vec3 point{};           // world; in the gap, about d/2 off each surface
   double distance = 0.0;  // signed gap d: min over the patch's elements (< 0: surfaces overlap)
   double area = 0.0;      // projected overlap area of facing faces (0 for a point/edge contact)
+  // The gap the force law sees. For a patch with facing faces (area > 0): ε minus the mean
+  // penetration over the overlap area, ∫(ε − h) dA / A. The patch then acts as a Winkler
+  // foundation of total stiffness k spread over A, applied at the centre of pressure, which is a
+  // conservative force field (½ (k/A) ∫ p² dA); using the deepest point's penetration at the
+  // centre of pressure is not, and feeds a rocking limit cycle of a block on its face. A level face
+  // has uniform penetration, so this equals `distance` and the SPEC's k δ. Point and edge contacts
+  // (area 0): `distance`.
+  double force_distance = 0.0;
   std::uint32_t elements = 0;  // contact elements merged into the patch
   // Index into the `previous` patches passed in that this patch continues, or -1 for a new one.
   std::int32_t previous = -1;
@@ -127,17 +135,30 @@ enum class ElementKind : std::uint8_t {
 
 // One contact element (a triangle pair, or the sphere and one triangle).
 struct Element {
-  std::uint32_t ta = 0, tb = 0;  // triangle of A (0 for a sphere) and of B
-  double distance = 0.0;         // signed d along `normal`
-  Vec3 normal{};                 // unit, from B towards A
-  Vec3 on_a{}, on_b{};           // closest points, or a common point when intersecting
-  Vec3 face_a{}, face_b{};       // unit outward normals of the two triangles (mesh–mesh)
-  double overlap_area = 0.0;     // |P_A| + |P_B|: areas of the clipped overlap polygons
-  Vec3 overlap_moment{};         // |P_A| c_A + |P_B| c_B (area × centroid)
-  double weight = 0.0;           // projected overlap area of the facing pair (mesh–mesh)
-  Vec3 weighted_point{};         // weight × the overlap polygons' centroid
-  Aabb region{};                 // box of the contact region, grown: adjacency test
-  std::int32_t previous = -1;    // previous patch whose normal `distance` is measured along
+  std::uint32_t ta = 0, tb = 0;    // triangle of A (0 for a sphere) and of B
+  double distance = 0.0;           // signed d along `normal`
+  Vec3 normal{};                   // unit, from B towards A
+  Vec3 on_a{}, on_b{};             // closest points, or a common point when intersecting
+  Vec3 face_a{}, face_b{};         // unit outward normals of the two triangles (mesh–mesh)
+  double overlap_area = 0.0;       // |P_A| + |P_B|: areas of the clipped overlap polygons
+  Vec3 overlap_moment{};           // |P_A| c_A + |P_B| c_B (area × centroid)
+  double overlap_pressure = 0.0;   // ∫(ε − h) dA over P_A and P_B (h: height above the other)
+  Vec3 overlap_pressure_moment{};  // ∫(ε − h) x dA over P_A and P_B
+  double weight = 0.0;             // projected overlap area of the facing pair (mesh–mesh)
+  Vec3 weighted_point{};           // weight × the overlap polygons' centroid
+  // The same weighted by the local penetration ε − h (h the height above the other face), i.e.
+  // ∫(ε − h) dA and ∫(ε − h) x dA over both polygons, times the facing factor: the centre of
+  // pressure of a linear (Winkler) foundation. A tilted face's pressure shifts to its deeper side,
+  // which gives the restoring moment that keeps a block on a slope flat (SPEC §2: the patch point).
+  double pressure = 0.0;
+  Vec3 pressure_moment{};
+  // For a facing pair, the bisector of the two face normals, normalise(n_b − n_a): the contact
+  // plane of two flat faces. The closest points of two nearly parallel triangles jump between
+  // vertex–face and edge–edge features as the tilt changes, so their direction is noise at the
+  // scale of the tilt; the bisector is smooth and the same however the faces are tessellated.
+  Vec3 face_normal{};
+  Aabb region{};               // box of the contact region, grown: adjacency test
+  std::int32_t previous = -1;  // previous patch whose normal `distance` is measured along
   ElementKind kind = ElementKind::separated;
   bool interior = false;  // sphere–mesh: the closest point lies strictly inside the triangle
 };

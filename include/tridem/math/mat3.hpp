@@ -56,9 +56,7 @@ constexpr Mat3 operator*(double s, const Mat3& a) { return a * s; }
 constexpr Mat3 transpose(const Mat3& a) {
   return {{a.m[0], a.m[3], a.m[6], a.m[1], a.m[4], a.m[7], a.m[2], a.m[5], a.m[8]}};
 }
-constexpr double determinant(const Mat3& a) {
-  return dot(a.row(0), cross(a.row(1), a.row(2)));
-}
+constexpr double determinant(const Mat3& a) { return dot(a.row(0), cross(a.row(1), a.row(2))); }
 // Outer product a b^T.
 constexpr Mat3 outer(const Vec3& a, const Vec3& b) {
   return {{a.x * b.x, a.x * b.y, a.x * b.z, a.y * b.x, a.y * b.y, a.y * b.z, a.z * b.x, a.z * b.y,

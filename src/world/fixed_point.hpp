@@ -1,0 +1,55 @@
+// Exact, order-independent sums of doubles in 128-bit fixed point (SPEC §5).
+//
+// A body's total force is a sum over its contacts. Floating-point addition is not associative,
+// so a sum in "whatever order the contacts came" depends on the thread count, and a sum in a
+// fixed order still differs between a body and its mirror image (whose contacts come in another
+// order), which breaks the mirror symmetry of a symmetric scene. Integer addition is exact, so
+// converting every term to fixed point first makes the sum independent of the order: the same
+// bits for any thread count, and exactly mirrored for a mirrored scene (the conversion truncates
+// toward zero, so a negated term converts to the negated integer).
+//
+// Resolution 2^-80 (8.3e-25 in the unit of the term, N or N m); range ±2^46 (7e13), far beyond
+// any physical contact force. Terms beyond the range are saturated (the step reports the body
+// as non-finite or blowing up long before). Relative rounding for a 1e-9 N force: 1e-15.
+#pragma once
+
+#include <cmath>
+
+#include "tridem/math/vec3.hpp"
+
+namespace tridem {
+
+class FixedSum {
+ public:
+  static constexpr double scale = 0x1.0p80;
+  static constexpr double limit = 0x1.0p46;  // |term| bound, so 2^81 terms still fit in 2^127
+
+  void add(double x) {
+    if (!(std::fabs(x) < limit)) {  // also catches NaN
+      non_finite_ = non_finite_ || !std::isfinite(x);
+      x = std::isnan(x) ? 0.0 : std::copysign(limit, x);
+    }
+    sum_ += static_cast<int128>(x * scale);  // exact scaling, truncation toward zero
+  }
+  double value() const {
+    if (non_finite_) return std::numeric_limits<double>::quiet_NaN();
+    return static_cast<double>(sum_) / scale;
+  }
+
+ private:
+  __extension__ using int128 = __int128;  // GCC/Clang extension, exact integer sums
+  int128 sum_ = 0;
+  bool non_finite_ = false;
+};
+
+struct FixedVec3 {
+  FixedSum x, y, z;
+  void add(const Vec3& v) {
+    x.add(v.x);
+    y.add(v.y);
+    z.add(v.z);
+  }
+  Vec3 value() const { return {x.value(), y.value(), z.value()}; }
+};
+
+}  // namespace tridem

@@ -1,0 +1,1151 @@
+// The world and its time step. The step is the list of stages in step(); each stage is a
+// function of the Impl with the inputs and outputs named in docs/architecture.md.
+#include "tridem/world/world.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+#include <fmt/core.h>
+#include <omp.h>
+
+#include "fixed_point.hpp"
+#include "tridem/collision/aabb.hpp"
+#include "tridem/collision/broad_phase.hpp"
+#include "tridem/collision/bvh.hpp"
+#include "tridem/collision/narrow_phase.hpp"
+#include "tridem/contact/contact_law.hpp"
+#include "tridem/dynamics/integrator.hpp"
+#include "tridem/geometry/mesh_validation.hpp"
+
+namespace tridem {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+// Below these sizes a stage runs on one thread: waking a team costs more than the work (a few
+// microseconds per region, and far more on a loaded machine where idle threads spin). Results do
+// not depend on it: every stage assembles its output in a fixed order.
+constexpr std::size_t kParallelItems = 2048;  // bodies, for the cheap per-body loops
+constexpr std::int64_t kParallelPairs = 64;   // candidate pairs or contacts
+
+// A mesh shape shared by every body that uses it.
+struct MeshShape {
+  std::string source;
+  bool solid = false;      // a closed solid (can be a free particle); else a surface obstacle
+  TriangleMesh principal;  // body frame of a free body: COM at 0, principal axes
+  Bvh principal_bvh;
+  TriangleMesh source_mesh;  // the mesh as given: body frame of an obstacle
+  Bvh source_bvh;
+  MassProperties unit;           // at density 1, in the source frame (solids only)
+  Quat principal_rotation;       // source -> principal frame rotation (columns of principal_axes)
+  double bounding_radius = 0.0;  // max |vertex| in the principal frame
+  bool convex = false;           // every vertex on or behind every face plane
+};
+
+// Per-body world geometry of a mesh body (recomputed each step for moving meshes).
+struct MeshWorld {
+  std::vector<Vec3> vertices;
+  std::vector<Aabb> triangle_boxes;
+  Aabb box = empty_aabb();
+};
+
+struct PatchOut {
+  std::uint32_t pair;  // index into candidates
+  PatchGeometry patch;
+};
+
+struct ThreadScratch {
+  NarrowPhaseScratch narrow;
+  std::vector<std::uint32_t> triangles;
+  std::vector<TrianglePair> triangle_pairs;
+  std::vector<PreviousPatch> previous;
+  std::vector<PatchOut> out;
+  std::vector<PatchGeometry> pair_out;
+  std::size_t tested = 0, culled = 0;
+};
+
+struct Candidate {
+  BodyId a, b;
+};
+
+// A closed mesh is convex when no vertex lies in front of any face plane, up to round-off of the
+// plane equation (1e-12 of the mesh's size). O(V T): only meshes up to 5000 triangles are
+// examined (particles); larger ones are taken as concave, which only costs the narrow phase its
+// one-patch shortcut.
+bool is_convex(const TriangleMesh& m) {
+  if (m.triangles.size() > 5000) return false;
+  const Aabb box = bounds(m);
+  const double tol = 1e-12 * norm(box.max - box.min);
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    const Triangle tri = m.triangle(t);
+    const Vec3 n = normalized(area_normal(tri));
+    for (const Vec3& v : m.vertices)
+      if (dot(n, v - tri.a) > tol) return false;
+  }
+  return true;
+}
+
+// FNV-1a over raw bytes: a stable state hash for determinism tests.
+struct Hasher {
+  std::uint64_t h = 1469598103934665603ULL;
+  void bytes(const void* p, std::size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ c[i]) * 1099511628211ULL;
+  }
+  template <class T>
+  void add(const T& v) {
+    bytes(&v, sizeof v);
+  }
+};
+
+}  // namespace
+
+struct World::Impl {
+  WorldSettings settings;
+  MaterialTable materials;
+  std::vector<MeshShape> shapes;
+
+  // Bodies, structure of arrays; ids are indices.
+  std::vector<std::string> names;
+  std::vector<BodyKind> kinds;
+  std::vector<Motion> motions;
+  std::vector<std::uint8_t> active;
+  std::vector<MaterialId> body_material;
+  std::vector<ShapeId> body_shape;
+  std::vector<double> radii;  // sphere radius or bounding radius
+  std::vector<BodyState> states;
+  std::vector<BodyInertia> inertias;
+  std::vector<Vec3> forces, torques;
+  std::vector<MeshWorld> mesh_world;  // one per body (empty for spheres)
+
+  // Broad phase over free bodies.
+  std::vector<BodyId> particles;  // active free bodies, ascending id
+  std::vector<BodyId> obstacles;  // active fixed and kinematic bodies, ascending id
+  std::vector<Vec3> particle_centres;
+  std::vector<double> particle_radii;
+  std::unique_ptr<BroadPhase> broad;
+  std::vector<Candidate> candidates;
+
+  // Contacts: sorted by (min id, max id) of their pair, then by the narrow phase's order.
+  std::vector<Contact> contacts, previous_contacts;
+  std::vector<std::int32_t> patch_previous;  // per new contact: index into previous_contacts
+  std::vector<ThreadScratch> scratch;
+  // Per contact: torques on a and b.
+  std::vector<Vec3> contact_torque_a, contact_torque_b;
+  // Gather lists: for body i, entries body_contacts[offsets[i] .. offsets[i+1]) hold
+  // 2 * contact + side (side 0: the contact's a, 1: its b).
+  std::vector<std::uint32_t> gather_offsets, gather_entries, gather_cursor;
+
+  double dt = 0.0;
+  double time = 0.0;
+  std::uint64_t steps = 0;
+  bool started = false;
+  double energy_reference = 0.0;
+  double penetration_limit = 0.0;
+  // Margin by which boxes are grown before they are compared: ε, or with ε = 0 a small fraction
+  // of the smallest particle, so that overlapping (and wholly inside) triangles are still found.
+  double box_margin = 0.0;
+  double dissipated = 0.0;
+  double previous_energy = 0.0;  // KE + PE + elastic at the end of the last step
+
+  StepProfile profile, total_profile;
+  StepStats stats;
+
+  int thread_count() const {
+    return settings.threads > 0 ? settings.threads : std::max(1, omp_get_max_threads());
+  }
+
+  // ---- body geometry ----------------------------------------------------------------------
+  const TriangleMesh& body_mesh(BodyId id) const {
+    const MeshShape& s = shapes[body_shape[id]];
+    return motions[id] == Motion::free ? s.principal : s.source_mesh;
+  }
+  const Bvh& body_bvh(BodyId id) const {
+    const MeshShape& s = shapes[body_shape[id]];
+    return motions[id] == Motion::free ? s.principal_bvh : s.source_bvh;
+  }
+  void update_mesh_world(BodyId id) {
+    const TriangleMesh& m = body_mesh(id);
+    MeshWorld& w = mesh_world[id];
+    const Mat3 r = to_matrix(states[id].orientation);
+    const Vec3 x = states[id].position;
+    w.vertices.resize(m.vertices.size());
+    for (std::size_t i = 0; i < m.vertices.size(); ++i) w.vertices[i] = r * m.vertices[i] + x;
+    w.triangle_boxes.resize(m.triangles.size());
+    w.box = empty_aabb();
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+      const auto& tri = m.triangles[t];
+      w.triangle_boxes[t] =
+          bounds(Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]});
+      w.box = merged(w.box, w.triangle_boxes[t]);
+    }
+  }
+  MeshView view(BodyId id) const {
+    const MeshWorld& w = mesh_world[id];
+    return {w.vertices, body_mesh(id).triangles, w.triangle_boxes};
+  }
+  Aabb body_box(BodyId id) const {
+    if (kinds[id] == BodyKind::sphere) return sphere_bounds(states[id].position, radii[id]);
+    return mesh_world[id].box;
+  }
+
+  // ---- set-up -----------------------------------------------------------------------------
+  void start();
+  double compute_auto_dt() const;
+  double mechanical_energy() const;
+
+  // ---- stages -----------------------------------------------------------------------------
+  void broad_phase();
+  void narrow_phase();
+  void contact_update();
+  void compute_forces();
+  StepStatus integrate();
+
+  void narrow_pair(std::uint32_t k, ThreadScratch& ts);
+};
+
+// =============================================================================================
+// Set-up
+
+World::World(WorldSettings settings) : impl_(std::make_unique<Impl>()) {
+  impl_->settings = settings;
+}
+World::~World() = default;
+World::World(World&&) noexcept = default;
+World& World::operator=(World&&) noexcept = default;
+
+const WorldSettings& World::settings() const { return impl_->settings; }
+
+Result<MaterialId> World::add_material(const Material& material) {
+  return impl_->materials.add(material);
+}
+const MaterialTable& World::materials() const { return impl_->materials; }
+MaterialTable& World::materials() { return impl_->materials; }
+
+Result<ShapeId> World::add_mesh_shape(const TriangleMesh& mesh, std::string_view source) {
+  const MeshCheck check = check_mesh(mesh);
+  MeshShape s;
+  s.source = std::string(source);
+  s.solid = check.defect.empty();
+  if (!s.solid) {
+    // An open surface (an STL wall) can still be an obstacle, if it is otherwise clean.
+    const bool surface = check.boundary_edges > 0 && check.non_manifold_edges == 0 &&
+                         check.misoriented_edges == 0 && check.degenerate_triangles == 0 &&
+                         check.bad_indices == 0 && check.non_finite_vertices == 0 &&
+                         !mesh.triangles.empty();
+    if (!surface) return Error{std::string(source) + ": " + check.defect};
+  }
+  s.source_mesh = mesh;
+  s.source_bvh = Bvh::build(mesh);
+  if (s.solid) {
+    s.unit = mass_properties(mesh, 1.0);
+    const Mat3 p = s.unit.principal_axes;  // columns: principal axes in the source frame
+    s.principal_rotation = from_matrix(p);
+    s.principal = mesh;
+    for (Vec3& v : s.principal.vertices) {
+      v = transpose(p) * (v - s.unit.center_of_mass);
+      s.bounding_radius = std::max(s.bounding_radius, norm(v));
+    }
+    s.principal_bvh = Bvh::build(s.principal);
+    s.convex = is_convex(mesh);
+  }
+  impl_->shapes.push_back(std::move(s));
+  return static_cast<ShapeId>(impl_->shapes.size() - 1);
+}
+
+namespace {
+Result<void> check_desc(const BodyDesc& d, const MaterialTable& materials, const char* what) {
+  const std::string who = fmt::format("{} '{}'", what, d.name);
+  if (d.material >= materials.size())
+    return Error{fmt::format("{}: unknown material id {}", who, d.material)};
+  if (!is_finite(d.position) || !is_finite(d.velocity) || !is_finite(d.angular_velocity))
+    return Error{fmt::format("{}: position, velocity and angular_velocity must be finite", who)};
+  const double qn = norm(d.orientation);
+  if (!std::isfinite(qn) || std::abs(qn - 1.0) > 1e-6)
+    return Error{fmt::format("{}: orientation must be a unit quaternion [w, x, y, z], has norm {}",
+                             who, qn)};
+  return {};
+}
+}  // namespace
+
+Result<BodyId> World::add_sphere(double radius, const BodyDesc& desc) {
+  Impl& w = *impl_;
+  if (w.started) return Error{"bodies must be added before the first step"};
+  if (!(radius > 0.0) || !std::isfinite(radius))
+    return Error{
+        fmt::format("sphere '{}': radius must be a finite number > 0, got {}", desc.name, radius)};
+  if (auto ok = check_desc(desc, w.materials, "sphere"); !ok) return ok.error();
+  BodyInertia inertia = BodyInertia::infinite();
+  if (desc.motion == Motion::free) {
+    const double rho = w.materials.material(desc.material).density;
+    const double mass = 4.0 / 3.0 * std::numbers::pi * radius * radius * radius * rho;
+    const double i = 0.4 * mass * radius * radius;
+    inertia = BodyInertia::of(mass, {i, i, i});
+  }
+  const auto id = static_cast<BodyId>(w.states.size());
+  w.names.push_back(desc.name);
+  w.kinds.push_back(BodyKind::sphere);
+  w.motions.push_back(desc.motion);
+  w.active.push_back(1);
+  w.body_material.push_back(desc.material);
+  w.body_shape.push_back(0);
+  w.radii.push_back(radius);
+  w.states.push_back(
+      {desc.position, normalized(desc.orientation), desc.velocity, desc.angular_velocity});
+  if (desc.motion == Motion::fixed)
+    w.states.back().velocity = w.states.back().angular_velocity = {};
+  w.inertias.push_back(inertia);
+  w.forces.push_back({});
+  w.torques.push_back({});
+  w.mesh_world.emplace_back();
+  return id;
+}
+
+Result<BodyId> World::add_mesh(ShapeId shape, const BodyDesc& desc) {
+  Impl& w = *impl_;
+  if (w.started) return Error{"bodies must be added before the first step"};
+  if (shape >= w.shapes.size())
+    return Error{fmt::format("mesh '{}': unknown shape id {}", desc.name, shape)};
+  if (auto ok = check_desc(desc, w.materials, "mesh"); !ok) return ok.error();
+  const MeshShape& s = w.shapes[shape];
+  BodyState state{desc.position, normalized(desc.orientation), desc.velocity,
+                  desc.angular_velocity};
+  BodyInertia inertia = BodyInertia::infinite();
+  double radius = 0.0;
+  if (desc.motion == Motion::free) {
+    if (!s.solid)
+      return Error{
+          fmt::format("mesh '{}': {} is an open surface, it can only be a fixed or "
+                      "kinematic obstacle",
+                      desc.name, s.source)};
+    const double rho = w.materials.material(desc.material).density;
+    auto checked = BodyInertia::checked(s.unit.mass * rho, s.unit.principal_moments * rho);
+    if (!checked) return Error{fmt::format("mesh '{}': {}", desc.name, checked.error().message)};
+    inertia = *checked;
+    // The body frame is the principal frame at the COM: x_com = R c + x, R_body = R P.
+    state.position = rotate(state.orientation, s.unit.center_of_mass) + desc.position;
+    state.orientation = normalized(state.orientation * s.principal_rotation);
+    radius = s.bounding_radius;
+  } else if (desc.motion == Motion::fixed) {
+    state.velocity = state.angular_velocity = {};
+  }
+  const auto id = static_cast<BodyId>(w.states.size());
+  w.names.push_back(desc.name);
+  w.kinds.push_back(BodyKind::mesh);
+  w.motions.push_back(desc.motion);
+  w.active.push_back(1);
+  w.body_material.push_back(desc.material);
+  w.body_shape.push_back(shape);
+  w.radii.push_back(radius);
+  w.states.push_back(state);
+  w.inertias.push_back(inertia);
+  w.forces.push_back({});
+  w.torques.push_back({});
+  w.mesh_world.emplace_back();
+  w.update_mesh_world(id);
+  if (desc.motion != Motion::free) {
+    double r = 0.0;
+    for (const Vec3& v : w.mesh_world[id].vertices) r = std::max(r, distance(v, state.position));
+    w.radii[id] = r;
+  }
+  return id;
+}
+
+double World::Impl::compute_auto_dt() const {
+  // SPEC §4. (1) A fraction of the shortest contact period π sqrt(m_eff / k): the stiffest pair
+  // constants in use, and the lightest effective mass, with the lever term for meshes (a contact
+  // off the centre of mass sees 1/(1/m + l²/I_min), l the bounding radius), halved for
+  // particle–particle pairs (two equal bodies: m_eff = m/2). (2) No particle moves more than a
+  // fraction of ε (of its radius when ε = 0) per step at the speed it could reach falling
+  // through the scene's height, or its current speed if larger.
+  double k_max = 0.0;
+  std::vector<std::uint8_t> used(materials.size(), 0);
+  for (std::size_t i = 0; i < states.size(); ++i) used[body_material[i]] = 1;
+  for (std::uint32_t a = 0; a < materials.size(); ++a)
+    for (std::uint32_t b = 0; b < materials.size(); ++b)
+      if (used[a] && used[b])
+        k_max = std::max({k_max, materials.pair(a, b).k_n, materials.pair(a, b).k_t});
+  double m_min = inf, r_min = inf, v_max = 0.0;
+  std::size_t free_count = 0;
+  Aabb scene = empty_aabb();
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    scene = merged(scene, body_box(static_cast<BodyId>(i)));
+    if (motions[i] != Motion::free) continue;
+    ++free_count;
+    const BodyInertia& m = inertias[i];
+    const double i_min = std::min({m.inertia.x, m.inertia.y, m.inertia.z});
+    const double m_lever =
+        kinds[i] == BodyKind::sphere ? m.mass : lever_effective_mass(m.mass, i_min, radii[i]);
+    m_min = std::min(m_min, m_lever);
+    r_min = std::min(r_min, radii[i]);
+    v_max = std::max(v_max, norm(states[i].velocity) + norm(states[i].angular_velocity) * radii[i]);
+  }
+  // Nothing moves under contact forces: any step does; 1 ms keeps kinematic motion smooth.
+  if (free_count == 0 || k_max == 0.0) return 1e-3;
+  const double m_eff = free_count > 1 ? 0.5 * m_min : m_min;
+  double h = settings.dt_fraction_of_contact_period * contact_period(m_eff, k_max);
+  const Vec3 extent = is_empty(scene) ? Vec3{0, 0, 0} : scene.max - scene.min;
+  const double g = norm(settings.gravity);
+  const double height = g > 0 ? std::abs(dot(extent, settings.gravity)) / g : 0.0;
+  const double v_fall = std::sqrt(2.0 * g * height);
+  const double v = std::max(v_max, v_fall);
+  const double length = settings.contact_range > 0 ? settings.contact_range : r_min;
+  if (v > 0) h = std::min(h, settings.max_motion_fraction * length / v);
+  return h;
+}
+
+double World::Impl::mechanical_energy() const {
+  // Kinetic + gravitational potential (relative to the origin) + elastic energy stored in the
+  // contacts (½ k δ² normal, ½ k_t |ξ|² tangential), in a fixed order.
+  double e = 0.0;
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    if (!active[i] || motions[i] != Motion::free) continue;
+    e += tridem::kinetic_energy(states[i], inertias[i]) -
+         inertias[i].mass * dot(settings.gravity, states[i].position);
+  }
+  for (const Contact& c : contacts) {
+    const ContactParams& p = materials.pair(body_material[c.a], body_material[c.b]);
+    e += 0.5 * p.k_n * c.force_penetration * c.force_penetration + 0.5 * p.k_t * norm2(c.spring);
+  }
+  return e;
+}
+
+void World::Impl::start() {
+  started = true;
+  dt = settings.dt > 0 ? settings.dt : compute_auto_dt();
+  double r_min = inf;
+  for (std::size_t i = 0; i < states.size(); ++i)
+    if (motions[i] == Motion::free) r_min = std::min(r_min, radii[i]);
+  if (!std::isfinite(r_min)) r_min = 0.0;
+  const double eps = settings.contact_range;
+  const double skin = settings.skin > 0 ? settings.skin : (eps > 0 ? eps : 0.1 * r_min);
+  broad = std::make_unique<BroadPhase>(skin > 0 ? skin : 1e-3, eps);
+  penetration_limit =
+      settings.penetration_limit > 0 ? settings.penetration_limit : eps + 0.25 * r_min;
+  box_margin = eps > 0 ? eps : 0.05 * r_min;
+  scratch.resize(static_cast<std::size_t>(thread_count()));
+  // The energy that can be turned into motion: kinetic plus potential above the lowest body.
+  double lowest = inf;
+  const double g = norm(settings.gravity);
+  const Vec3 down = g > 0 ? settings.gravity / g : Vec3{0, 0, 0};
+  for (std::size_t i = 0; i < states.size(); ++i)
+    lowest = std::min(lowest, -dot(down, states[i].position) - radii[i]);
+  double e = 0.0;
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    if (motions[i] != Motion::free) continue;
+    e += tridem::kinetic_energy(states[i], inertias[i]) +
+         inertias[i].mass * g * (-dot(down, states[i].position) - lowest);
+  }
+  energy_reference = std::max(e, 1e-30);
+  previous_energy = mechanical_energy();
+}
+
+// =============================================================================================
+// Stage 1: broad phase. Reads states; writes mesh world geometry and the candidate pairs.
+
+void World::Impl::broad_phase() {
+  const int nt = thread_count();
+  // World geometry of moving meshes.
+#pragma omp parallel for schedule(dynamic, 8) num_threads(nt) if (states.size() >= kParallelItems)
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    if (active[i] && kinds[i] == BodyKind::mesh && motions[i] != Motion::fixed)
+      update_mesh_world(static_cast<BodyId>(i));
+  }
+  particles.clear();
+  obstacles.clear();
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    if (!active[i]) continue;
+    (motions[i] == Motion::free ? particles : obstacles).push_back(static_cast<BodyId>(i));
+  }
+  particle_centres.resize(particles.size());
+  particle_radii.resize(particles.size());
+  for (std::size_t k = 0; k < particles.size(); ++k) {
+    particle_centres[k] = states[particles[k]].position;
+    particle_radii[k] = radii[particles[k]];
+  }
+  broad->update(particle_centres, particle_radii);
+
+  // Candidates in a canonical order: particle pairs in ascending (a, b), then every particle
+  // against the obstacles whose box it may touch. Orientation of a pair: a sphere is always a;
+  // otherwise the lower id is a.
+  candidates.clear();
+  auto push = [&](BodyId i, BodyId j) {
+    const bool swap = (kinds[i] == BodyKind::mesh && kinds[j] == BodyKind::sphere) ||
+                      (kinds[i] == kinds[j] && j < i);
+    candidates.push_back(swap ? Candidate{j, i} : Candidate{i, j});
+  };
+  for (const auto& [pi, pj] : broad->pairs()) push(particles[pi], particles[pj]);
+  const double reach = box_margin;
+  for (BodyId o : obstacles) {
+    const Aabb ob = grown(body_box(o), reach);
+    for (BodyId p : particles) {
+      if (overlaps(ob, sphere_bounds(states[p].position, radii[p]))) push(p, o);
+    }
+  }
+  // Sort by (min id, max id) so contacts can be matched to the previous step's by merge.
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
+    const auto kx = std::minmax(x.a, x.b), ky = std::minmax(y.a, y.b);
+    return kx < ky;
+  });
+  stats.candidate_pairs = candidates.size();
+}
+
+// =============================================================================================
+// Stage 2: narrow phase. Reads candidates, states, mesh world geometry and the previous step's
+// contacts; writes the new contacts' geometry (normal, point, penetration) and their match.
+
+namespace {
+std::pair<BodyId, BodyId> key(BodyId a, BodyId b) { return std::minmax(a, b); }
+}  // namespace
+
+void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
+  const Candidate c = candidates[k];
+  const double eps = settings.contact_range;
+  // Previous patches of this pair (previous_contacts is sorted by key).
+  const auto kk = key(c.a, c.b);
+  auto lo = std::lower_bound(
+      previous_contacts.begin(), previous_contacts.end(), kk,
+      [](const Contact& x, const std::pair<BodyId, BodyId>& v) { return key(x.a, x.b) < v; });
+  auto hi = lo;
+  while (hi != previous_contacts.end() && key(hi->a, hi->b) == kk) ++hi;
+  ts.previous.clear();
+  const BodyState& sa = states[c.a];
+  const BodyState& sb = states[c.b];
+  for (auto it = lo; it != hi; ++it) {
+    // The memory moves with b: its normal and point are kept in b's frame. (The pair's
+    // orientation is canonical and the same every step, so normals need no flip.)
+    ts.previous.push_back({rotate(sb.orientation, it->local_normal),
+                           rotate(sb.orientation, it->local_point) + sb.position,
+                           settings.contact_range - it->penetration});
+  }
+  const auto first_previous = static_cast<std::int32_t>(lo - previous_contacts.begin());
+
+  ts.pair_out.clear();
+  // The narrow phase's memory rules work at the scale of the smaller body.
+  NarrowPhaseParams params;
+  params.range = eps;
+  params.length_scale = std::min(motions[c.a] == Motion::free ? radii[c.a] : inf,
+                                 motions[c.b] == Motion::free ? radii[c.b] : inf);
+  if (!std::isfinite(params.length_scale)) params.length_scale = 0.0;
+  const auto convex = [&](BodyId id) {
+    return kinds[id] == BodyKind::sphere || shapes[body_shape[id]].convex;
+  };
+  params.convex_pair =
+      motions[c.a] == Motion::free && motions[c.b] == Motion::free && convex(c.a) && convex(c.b);
+  if (kinds[c.a] == BodyKind::sphere && kinds[c.b] == BodyKind::sphere) {
+    PatchGeometry p;
+    if (sphere_sphere(sa.position, radii[c.a], sb.position, radii[c.b], eps, p)) {
+      p.previous = ts.previous.empty() ? -1 : 0;
+      ts.pair_out.push_back(p);
+    }
+  } else if (kinds[c.a] == BodyKind::sphere) {
+    // Sphere against the triangles of mesh b near it: query b's tree in b's body frame.
+    const Aabb box = grown(sphere_bounds(sa.position, radii[c.a]), box_margin);
+    const Mat3 rt = transpose(to_matrix(sb.orientation));
+    const Aabb local = transformed(box, rt, -(rt * sb.position));
+    ts.triangles.clear();
+    body_bvh(c.b).query(local, ts.triangles);
+    // Keep those whose world box really overlaps (the local box is conservative).
+    const MeshWorld& mw = mesh_world[c.b];
+    std::size_t kept = 0;
+    for (std::uint32_t t : ts.triangles)
+      if (overlaps(mw.triangle_boxes[t], box)) ts.triangles[kept++] = t;
+    ts.culled += mw.triangle_boxes.size() - kept;  // all of b's triangles but these
+    ts.triangles.resize(kept);
+    ts.tested += kept;
+    sphere_mesh(sa.position, radii[c.a], view(c.b), ts.triangles, params, ts.previous, ts.narrow,
+                ts.pair_out);
+  } else {
+    // Two meshes: the one with fewer triangles is scanned, the other's tree is queried.
+    const MeshWorld& wa = mesh_world[c.a];
+    const MeshWorld& wb = mesh_world[c.b];
+    const bool scan_a = wa.triangle_boxes.size() <= wb.triangle_boxes.size();
+    const BodyId scan = scan_a ? c.a : c.b, tree = scan_a ? c.b : c.a;
+    const MeshWorld& ws = mesh_world[scan];
+    const MeshWorld& wt = mesh_world[tree];
+    const Aabb tree_box = grown(wt.box, box_margin);
+    const Mat3 rt = transpose(to_matrix(states[tree].orientation));
+    const Vec3 tt = -(rt * states[tree].position);
+    ts.triangle_pairs.clear();
+    const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
+    for (std::uint32_t s = 0; s < ws.triangle_boxes.size(); ++s) {
+      const Aabb sbox = grown(ws.triangle_boxes[s], box_margin);
+      if (!overlaps(sbox, tree_box)) continue;
+      ts.triangles.clear();
+      body_bvh(tree).query(transformed(sbox, rt, tt), ts.triangles);
+      for (std::uint32_t t : ts.triangles) {
+        if (!overlaps(sbox, wt.triangle_boxes[t])) continue;
+        ts.triangle_pairs.push_back(scan_a ? TrianglePair{s, t} : TrianglePair{t, s});
+      }
+    }
+    // Canonical order (a, b) whichever side was scanned.
+    std::sort(ts.triangle_pairs.begin(), ts.triangle_pairs.end(),
+              [](const TrianglePair& x, const TrianglePair& y) {
+                return x.a != y.a ? x.a < y.a : x.b < y.b;
+              });
+    ts.tested += ts.triangle_pairs.size();
+    ts.culled += all_pairs - ts.triangle_pairs.size();
+    mesh_mesh(view(c.a), view(c.b), ts.triangle_pairs, params, ts.previous, ts.narrow, ts.pair_out);
+  }
+  for (PatchGeometry& p : ts.pair_out) {
+    if (p.previous >= 0) p.previous += first_previous;
+    ts.out.push_back({k, p});
+  }
+}
+
+void World::Impl::narrow_phase() {
+  const int nt = thread_count();
+  // The last step's contacts become the memory that this step's patches are matched against.
+  std::swap(contacts, previous_contacts);
+  for (ThreadScratch& ts : scratch) {
+    ts.out.clear();
+    ts.tested = ts.culled = 0;
+  }
+  const auto n = static_cast<std::int64_t>(candidates.size());
+#pragma omp parallel num_threads(nt) if (n >= kParallelPairs)
+  {
+    ThreadScratch& ts = scratch[static_cast<std::size_t>(omp_get_thread_num())];
+#pragma omp for schedule(dynamic, 16)
+    for (std::int64_t k = 0; k < n; ++k) narrow_pair(static_cast<std::uint32_t>(k), ts);
+  }
+  // Gather in candidate order: each thread's output is in increasing candidate order (dynamic
+  // chunks are handed out in order) and one pair's patches come from one thread, so a stable
+  // merge by candidate index gives the same list for any thread count.
+  contacts.clear();
+  patch_previous.clear();
+  std::vector<std::size_t> cursor(scratch.size(), 0);  // small: one per thread
+  stats.triangle_pairs_tested = stats.triangle_pairs_culled = 0;
+  for (const ThreadScratch& ts : scratch) {
+    stats.triangle_pairs_tested += ts.tested;
+    stats.triangle_pairs_culled += ts.culled;
+  }
+  while (true) {
+    std::size_t best = scratch.size();
+    std::uint32_t best_pair = std::numeric_limits<std::uint32_t>::max();
+    for (std::size_t t = 0; t < scratch.size(); ++t) {
+      if (cursor[t] < scratch[t].out.size() && scratch[t].out[cursor[t]].pair < best_pair) {
+        best = t;
+        best_pair = scratch[t].out[cursor[t]].pair;
+      }
+    }
+    if (best == scratch.size()) break;
+    while (cursor[best] < scratch[best].out.size() &&
+           scratch[best].out[cursor[best]].pair == best_pair) {
+      const PatchOut& po = scratch[best].out[cursor[best]++];
+      const Candidate& c = candidates[po.pair];
+      Contact ct;
+      ct.a = c.a;
+      ct.b = c.b;
+      ct.normal = po.patch.normal;
+      ct.point = po.patch.point;
+      ct.penetration = settings.contact_range - po.patch.distance;
+      ct.area = po.patch.area;
+      ct.force_penetration = settings.contact_range - po.patch.force_distance;
+      const Quat to_b = conjugate(states[c.b].orientation);
+      ct.local_normal = rotate(to_b, ct.normal);
+      ct.local_point = rotate(to_b, ct.point - states[c.b].position);
+      contacts.push_back(ct);
+      patch_previous.push_back(po.patch.previous);
+    }
+  }
+}
+
+// =============================================================================================
+// Stage 3: contact update. Reads the matches; carries tangential springs and ages over.
+
+void World::Impl::contact_update() {
+  std::size_t punch = 0;
+  double max_pen = 0.0;
+  for (std::size_t i = 0; i < contacts.size(); ++i) {
+    Contact& c = contacts[i];
+    const std::int32_t p = patch_previous[i];
+    if (p >= 0) {
+      const Contact& old = previous_contacts[static_cast<std::size_t>(p)];
+      c.spring = old.spring;  // rotated into the new tangent plane by the law
+      c.age = old.age + 1;
+    }
+    max_pen = std::max(max_pen, c.penetration);
+    if (settings.contact_range > 0 && c.penetration > settings.contact_range) ++punch;
+  }
+  stats.patches = contacts.size();
+  stats.punch_through = punch;
+  stats.max_penetration = max_pen;
+}
+
+// =============================================================================================
+// Stage 4: forces. Reads contacts and states; writes each contact's force and history, then
+// every body's total force and torque, gathered in a fixed order in fixed point (exact sums, so
+// the result depends neither on the thread count nor on the order contacts were found).
+
+void World::Impl::compute_forces() {
+  const int nt = thread_count();
+  const auto n = static_cast<std::int64_t>(contacts.size());
+  contact_torque_a.resize(contacts.size());
+  contact_torque_b.resize(contacts.size());
+  const double step_dt = dt;
+#pragma omp parallel for schedule(static, 64) num_threads(nt) if (n >= kParallelPairs)
+  for (std::int64_t k = 0; k < n; ++k) {
+    Contact& c = contacts[static_cast<std::size_t>(k)];
+    const BodyState& sa = states[c.a];
+    const BodyState& sb = states[c.b];
+    const BodyInertia& ma = inertias[c.a];
+    const BodyInertia& mb = inertias[c.b];
+    ContactKinematics kin;
+    kin.normal = c.normal;
+    kin.penetration = c.force_penetration;
+    kin.relative_velocity = point_velocity(sa, c.point) - point_velocity(sb, c.point);
+    kin.relative_angular_velocity = sa.angular_velocity - sb.angular_velocity;
+    kin.effective_mass = 1.0 / (ma.inv_mass + mb.inv_mass);
+    const bool sphere_a = kinds[c.a] == BodyKind::sphere, sphere_b = kinds[c.b] == BodyKind::sphere;
+    // A sphere is always a in a sphere–mesh pair (broad_phase orders pairs so), so the rolling
+    // radius is a's: R_a R_b/(R_a + R_b) for two spheres, R_a against a mesh, 0 for two meshes.
+    kin.rolling_radius = sphere_a && sphere_b ? radii[c.a] * radii[c.b] / (radii[c.a] + radii[c.b])
+                                              : (sphere_a ? radii[c.a] : 0.0);
+    TangentialHistory history{c.spring};
+    const ContactParams& params = materials.pair(body_material[c.a], body_material[c.b]);
+    const ContactResult r = LinearSpringDashpotLaw::evaluate(params, kin, history, step_dt);
+    c.spring = history.spring;
+    c.force_on_a = r.force;
+    c.normal_force = r.normal_force;
+    c.sliding = r.sliding;
+    // A flat patch is a distributed contact: its dashpot, spread over the area A, also resists
+    // the faces' relative rocking. For damping c_n per patch spread uniformly, the torque about
+    // the patch point is −(c_n/A) ∫ (r × n)(r × n)ᵀ dA · ω, i.e. −c_n (J/A) ω_t with J/A the
+    // area's polar-per-axis second moment; we take J/A = A/(4π) (a disc; a square gives A/12).
+    // Without it the rocking of a block on its face is undamped and the one-point force can
+    // sustain a chattering limit cycle (a block creeping down a slope it should rest on).
+    Vec3 rocking{0.0, 0.0, 0.0};
+    if (c.area > 0.0 && r.normal_force > 0.0) {
+      const Vec3 w_rel = kin.relative_angular_velocity;
+      const Vec3 w_t = w_rel - dot(w_rel, c.normal) * c.normal;
+      const double c_n = params.damping_ratio * 2.0 * std::sqrt(kin.effective_mass * params.k_n);
+      rocking = (-c_n * c.area / (4.0 * std::numbers::pi)) * w_t;
+    }
+    contact_torque_a[static_cast<std::size_t>(k)] =
+        cross(c.point - sa.position, r.force) + r.rolling_torque + rocking;
+    contact_torque_b[static_cast<std::size_t>(k)] =
+        cross(c.point - sb.position, -r.force) - r.rolling_torque - rocking;
+  }
+
+  // Gather lists by a counting sort on the body (deterministic, O(contacts + bodies)).
+  const std::size_t nb = states.size();
+  gather_offsets.assign(nb + 1, 0);
+  for (const Contact& c : contacts) {
+    ++gather_offsets[c.a + 1];
+    ++gather_offsets[c.b + 1];
+  }
+  for (std::size_t i = 0; i < nb; ++i) gather_offsets[i + 1] += gather_offsets[i];
+  gather_entries.resize(2 * contacts.size());
+  gather_cursor.assign(gather_offsets.begin(), gather_offsets.end() - 1);
+  for (std::size_t k = 0; k < contacts.size(); ++k) {
+    gather_entries[gather_cursor[contacts[k].a]++] = static_cast<std::uint32_t>(2 * k);
+    gather_entries[gather_cursor[contacts[k].b]++] = static_cast<std::uint32_t>(2 * k + 1);
+  }
+  const auto nbi = static_cast<std::int64_t>(nb);
+#pragma omp parallel for schedule(static, 256) \
+    num_threads(nt) if (static_cast <std::size_t>(nbi) >= kParallelItems)
+  for (std::int64_t ii = 0; ii < nbi; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    FixedVec3 f, t;
+    for (std::uint32_t e = gather_offsets[i]; e < gather_offsets[i + 1]; ++e) {
+      const std::uint32_t entry = gather_entries[e];
+      const std::size_t k = entry >> 1;
+      if (entry & 1u) {
+        f.add(-contacts[k].force_on_a);
+        t.add(contact_torque_b[k]);
+      } else {
+        f.add(contacts[k].force_on_a);
+        t.add(contact_torque_a[k]);
+      }
+    }
+    forces[i] = f.value();
+    torques[i] = t.value();
+  }
+}
+
+// =============================================================================================
+// Stage 5: integration. Reads forces; writes states; removes bodies that left the domain and
+// reports trouble.
+
+StepStatus World::Impl::integrate() {
+  const int nt = thread_count();
+  const auto nb = static_cast<std::int64_t>(states.size());
+  const double step_dt = dt;
+  const Vec3 g = settings.gravity;
+#pragma omp parallel for schedule(static, 256) \
+    num_threads(nt) if (static_cast <std::size_t>(nb) >= kParallelItems)
+  for (std::int64_t ii = 0; ii < nb; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    if (!active[i]) continue;
+    if (motions[i] == Motion::free)
+      integrate_free(states[i], inertias[i], forces[i], torques[i], g, step_dt);
+    else if (motions[i] == Motion::kinematic)
+      integrate_kinematic(states[i], step_dt);
+  }
+  ++steps;
+  time = static_cast<double>(steps) * dt;
+
+  StepStatus status;
+  status.step = steps;
+  stats.removed.clear();
+  double ke = 0.0;
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    if (!active[i] || motions[i] != Motion::free) continue;
+    const BodyState& s = states[i];
+    if (!is_finite(s.position) || !is_finite(s.velocity) || !is_finite(s.angular_velocity)) {
+      if (status.ok()) {
+        status.code = StepCode::non_finite;
+        status.body = static_cast<BodyId>(i);
+        status.message = fmt::format(
+            "step {}: body {} ('{}') has a non-finite position or velocity; the time step {:g} s "
+            "may be too large for its contacts (try a smaller dt or a softer stiffness)",
+            steps, i, names[i], dt);
+      }
+      continue;
+    }
+    const Aabb& d = settings.domain;
+    if (s.position.x < d.min.x || s.position.y < d.min.y || s.position.z < d.min.z ||
+        s.position.x > d.max.x || s.position.y > d.max.y || s.position.z > d.max.z) {
+      active[i] = 0;
+      stats.removed.push_back(static_cast<BodyId>(i));
+      continue;
+    }
+    ke += tridem::kinetic_energy(s, inertias[i]);
+  }
+  if (status.ok() && stats.max_penetration > penetration_limit) {
+    for (const Contact& c : contacts) {
+      if (c.penetration != stats.max_penetration) continue;
+      status.code = StepCode::deep_penetration;
+      status.body = motions[c.a] == Motion::free ? c.a : c.b;
+      status.message = fmt::format(
+          "step {}: bodies {} ('{}') and {} ('{}') overlap by {:g} m, beyond the limit {:g} m; "
+          "the contact is too soft for the impact speed (raise the stiffness or lower dt)",
+          steps, c.a, names[c.a], c.b, names[c.b], c.penetration, penetration_limit);
+      break;
+    }
+  }
+  if (status.ok() && settings.energy_blowup_factor > 0 &&
+      ke > settings.energy_blowup_factor * energy_reference) {
+    std::size_t worst = 0;
+    double worst_ke = -1.0;
+    for (std::size_t i = 0; i < states.size(); ++i) {
+      if (!active[i] || motions[i] != Motion::free) continue;
+      const double e = tridem::kinetic_energy(states[i], inertias[i]);
+      if (e > worst_ke) worst_ke = e, worst = i;
+    }
+    status.code = StepCode::energy_blow_up;
+    status.body = static_cast<BodyId>(worst);
+    status.message = fmt::format(
+        "step {}: kinetic energy {:g} J exceeds {:g} times the energy available at the start "
+        "({:g} J); body {} ('{}') is the fastest. The time step {:g} s is likely too large",
+        steps, ke, settings.energy_blowup_factor, energy_reference, worst, names[worst], dt);
+  }
+  return status;
+}
+
+// =============================================================================================
+// The step
+
+StepStatus World::step() {
+  Impl& w = *impl_;
+  if (!w.started) w.start();
+  auto t0 = Clock::now();
+  w.broad_phase();
+  w.profile.broad_phase = seconds_since(t0);
+
+  t0 = Clock::now();
+  w.narrow_phase();
+  w.profile.narrow_phase = seconds_since(t0);
+
+  t0 = Clock::now();
+  w.contact_update();
+  w.profile.contact_update = seconds_since(t0);
+
+  t0 = Clock::now();
+  w.compute_forces();
+  w.profile.forces = seconds_since(t0);
+
+  t0 = Clock::now();
+  StepStatus status = w.integrate();
+  w.profile.integration = seconds_since(t0);
+
+  // Energy budget: what the contacts dissipated is what the mechanical energy lost (kinematic
+  // bodies doing work would show up here too).
+  const double e = w.mechanical_energy();
+  w.dissipated += w.previous_energy - e;
+  w.previous_energy = e;
+
+  w.total_profile.broad_phase += w.profile.broad_phase;
+  w.total_profile.narrow_phase += w.profile.narrow_phase;
+  w.total_profile.contact_update += w.profile.contact_update;
+  w.total_profile.forces += w.profile.forces;
+  w.total_profile.integration += w.profile.integration;
+  return status;
+}
+
+StepStatus World::run_until(double t) {
+  if (!impl_->started) impl_->start();
+  StepStatus status;
+  while (impl_->time + 0.5 * impl_->dt < t) {
+    status = step();
+    if (!status.ok()) return status;
+  }
+  return status;
+}
+
+// =============================================================================================
+// Accessors
+
+double World::time_step() const { return impl_->started ? impl_->dt : auto_time_step(); }
+double World::auto_time_step() const {
+  return impl_->settings.dt > 0 ? impl_->settings.dt : impl_->compute_auto_dt();
+}
+double World::time() const { return impl_->time; }
+std::uint64_t World::step_count() const { return impl_->steps; }
+std::size_t World::body_count() const { return impl_->states.size(); }
+bool World::active(BodyId id) const { return impl_->active[id] != 0; }
+BodyKind World::kind(BodyId id) const { return impl_->kinds[id]; }
+Motion World::motion(BodyId id) const { return impl_->motions[id]; }
+const std::string& World::name(BodyId id) const { return impl_->names[id]; }
+const BodyState& World::state(BodyId id) const { return impl_->states[id]; }
+void World::set_state(BodyId id, const BodyState& s) {
+  impl_->states[id] = s;
+  if (impl_->kinds[id] == BodyKind::mesh) impl_->update_mesh_world(id);
+}
+const BodyInertia& World::inertia(BodyId id) const { return impl_->inertias[id]; }
+double World::radius(BodyId id) const { return impl_->radii[id]; }
+MaterialId World::material(BodyId id) const { return impl_->body_material[id]; }
+ShapeId World::shape(BodyId id) const { return impl_->body_shape[id]; }
+const TriangleMesh& World::shape_mesh(ShapeId shape) const {
+  const auto& s = impl_->shapes[shape];
+  return s.solid ? s.principal : s.source_mesh;
+}
+std::vector<Vec3> World::world_vertices(BodyId id) const {
+  const TriangleMesh& m = impl_->body_mesh(id);
+  const BodyState& s = impl_->states[id];
+  const Mat3 r = to_matrix(s.orientation);
+  std::vector<Vec3> out(m.vertices.size());
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = r * m.vertices[i] + s.position;
+  return out;
+}
+Vec3 World::force(BodyId id) const { return impl_->forces[id]; }
+Vec3 World::torque(BodyId id) const { return impl_->torques[id]; }
+const std::vector<Contact>& World::contacts() const { return impl_->contacts; }
+const StepProfile& World::profile() const { return impl_->profile; }
+const StepProfile& World::total_profile() const { return impl_->total_profile; }
+const StepStats& World::stats() const { return impl_->stats; }
+
+double World::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < impl_->states.size(); ++i)
+    if (impl_->active[i] && impl_->motions[i] == Motion::free)
+      e += tridem::kinetic_energy(impl_->states[i], impl_->inertias[i]);
+  return e;
+}
+double World::dissipated_energy() const { return impl_->dissipated; }
+
+std::uint64_t World::state_hash() const {
+  Hasher h;
+  const Impl& w = *impl_;
+  h.add(w.steps);
+  for (std::size_t i = 0; i < w.states.size(); ++i) {
+    h.add(w.active[i]);
+    h.add(w.states[i]);
+  }
+  for (const Contact& c : w.contacts) {
+    h.add(c.a);
+    h.add(c.b);
+    h.add(c.normal);
+    h.add(c.point);
+    h.add(c.penetration);
+    h.add(c.spring);
+  }
+  return h.h;
+}
+
+}  // namespace tridem
+
+// =============================================================================================
+// Checkpoints
+
+namespace tridem {
+namespace {
+
+constexpr char kMagic[8] = {'T', 'R', 'D', 'M', 'S', 'T', 'A', 'T'};
+constexpr std::uint32_t kFormat = 1;
+
+struct Writer {
+  std::vector<unsigned char>& out;
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto* p = reinterpret_cast<const unsigned char*>(&v);
+    out.insert(out.end(), p, p + sizeof v);
+  }
+  template <class T>
+  void put_vector(const std::vector<T>& v) {
+    put(static_cast<std::uint64_t>(v.size()));
+    for (const T& x : v) put(x);
+  }
+};
+
+struct Reader {
+  const unsigned char* p;
+  const unsigned char* end;
+  bool ok = true;
+  template <class T>
+  T get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    T v{};
+    if (static_cast<std::size_t>(end - p) < sizeof v) {
+      ok = false;
+      return v;
+    }
+    std::memcpy(&v, p, sizeof v);
+    p += sizeof v;
+    return v;
+  }
+  template <class T>
+  bool get_vector(std::vector<T>& v, std::uint64_t expected_max) {
+    const auto n = get<std::uint64_t>();
+    if (!ok || n > expected_max || n * sizeof(T) > static_cast<std::uint64_t>(end - p)) {
+      ok = false;
+      return false;
+    }
+    v.resize(n);
+    for (T& x : v) x = get<T>();
+    return ok;
+  }
+};
+
+// What identifies the scene a blob belongs to: body kinds, motions, materials, shapes, radii.
+std::uint64_t scene_signature(const std::vector<BodyKind>& kinds,
+                              const std::vector<Motion>& motions,
+                              const std::vector<MaterialId>& materials,
+                              const std::vector<ShapeId>& shapes,
+                              const std::vector<double>& radii) {
+  Hasher h;
+  for (std::size_t i = 0; i < kinds.size(); ++i) {
+    h.add(kinds[i]);
+    h.add(motions[i]);
+    h.add(materials[i]);
+    h.add(shapes[i]);
+    h.add(radii[i]);
+  }
+  return h.h;
+}
+
+}  // namespace
+
+void World::save_state(std::vector<unsigned char>& out) const {
+  const Impl& w = *impl_;
+  Writer wr{out};
+  for (char c : kMagic) wr.put(c);
+  wr.put(kFormat);
+  wr.put(static_cast<std::uint64_t>(w.states.size()));
+  wr.put(scene_signature(w.kinds, w.motions, w.body_material, w.body_shape, w.radii));
+  wr.put(static_cast<std::uint8_t>(w.started));
+  wr.put(w.dt);
+  wr.put(w.time);
+  wr.put(w.steps);
+  wr.put(w.energy_reference);
+  wr.put(w.penetration_limit);
+  wr.put(w.dissipated);
+  wr.put(w.previous_energy);
+  wr.put_vector(w.states);
+  wr.put_vector(w.active);
+  wr.put_vector(w.contacts);
+  const bool has_broad = w.broad != nullptr;
+  wr.put(static_cast<std::uint8_t>(has_broad));
+  if (has_broad) {
+    const auto c = w.broad->reference_centres();
+    const auto r = w.broad->reference_radii();
+    wr.put_vector(std::vector<Vec3>(c.begin(), c.end()));
+    wr.put_vector(std::vector<double>(r.begin(), r.end()));
+  }
+  Hasher h;  // a checksum over everything above catches corruption
+  h.bytes(out.data(), out.size());
+  wr.put(h.h);
+}
+
+Result<void> World::restore_state(const unsigned char* data, std::size_t size) {
+  Impl& w = *impl_;
+  if (size < sizeof kMagic + 2 * sizeof(std::uint64_t) ||
+      std::memcmp(data, kMagic, sizeof kMagic) != 0)
+    return Error{"not a tridem checkpoint (bad magic)"};
+  {
+    Hasher h;
+    h.bytes(data, size - sizeof(std::uint64_t));
+    std::uint64_t stored;
+    std::memcpy(&stored, data + size - sizeof stored, sizeof stored);
+    if (stored != h.h) return Error{"checkpoint is corrupted or truncated (checksum mismatch)"};
+  }
+  Reader rd{data + sizeof kMagic, data + size - sizeof(std::uint64_t)};
+  const auto format = rd.get<std::uint32_t>();
+  if (format != kFormat)
+    return Error{fmt::format("checkpoint format {} is not this version's ({})", format, kFormat)};
+  const auto bodies = rd.get<std::uint64_t>();
+  const auto signature = rd.get<std::uint64_t>();
+  if (bodies != w.states.size() ||
+      signature != scene_signature(w.kinds, w.motions, w.body_material, w.body_shape, w.radii))
+    return Error{fmt::format(
+        "checkpoint belongs to another scene ({} bodies; this one has {}, or their shapes, "
+        "materials or motions differ)",
+        bodies, w.states.size())};
+  const bool started = rd.get<std::uint8_t>() != 0;
+  const double dt = rd.get<double>();
+  const double time = rd.get<double>();
+  const auto steps = rd.get<std::uint64_t>();
+  const double energy_reference = rd.get<double>();
+  const double penetration_limit = rd.get<double>();
+  const double dissipated = rd.get<double>();
+  const double previous_energy = rd.get<double>();
+  std::vector<BodyState> states;
+  std::vector<std::uint8_t> active;
+  std::vector<Contact> contacts;
+  rd.get_vector(states, bodies);
+  rd.get_vector(active, bodies);
+  rd.get_vector(contacts, std::numeric_limits<std::uint32_t>::max());
+  const bool has_broad = rd.get<std::uint8_t>() != 0;
+  std::vector<Vec3> ref_centres;
+  std::vector<double> ref_radii;
+  if (has_broad) {
+    rd.get_vector(ref_centres, bodies);
+    rd.get_vector(ref_radii, bodies);
+  }
+  if (!rd.ok || rd.p != rd.end || states.size() != bodies || active.size() != bodies)
+    return Error{"checkpoint is truncated or malformed"};
+  for (const Contact& c : contacts)
+    if (c.a >= bodies || c.b >= bodies)
+      return Error{"checkpoint has a contact between unknown bodies"};
+
+  w.states = std::move(states);
+  w.active = std::move(active);
+  w.contacts = std::move(contacts);
+  w.previous_contacts.clear();
+  if (started) {
+    if (!w.started) w.start();
+    w.dt = dt;
+    w.energy_reference = energy_reference;
+    w.penetration_limit = penetration_limit;
+    if (has_broad) w.broad->rebuild(ref_centres, ref_radii);
+  }
+  w.time = time;
+  w.steps = steps;
+  w.dissipated = dissipated;
+  w.previous_energy = previous_energy;
+  for (std::size_t i = 0; i < w.states.size(); ++i)
+    if (w.kinds[i] == BodyKind::mesh) w.update_mesh_world(static_cast<BodyId>(i));
+  return {};
+}
+
+}  // namespace tridem

@@ -1,0 +1,128 @@
+// SPEC §5: the same input gives the same bits whatever the thread count, and a mirror-symmetric
+// scene stays mirror-symmetric.
+#include <gtest/gtest.h>
+
+#include <omp.h>
+
+#include <cmath>
+
+#include "scenes.hpp"
+
+namespace tridem {
+namespace {
+
+using test::add_floor;
+using test::value;
+
+// A busy scene: 320 spheres of radii 4–4.9 mm and 40 granulates packed at a pitch of 10.2 mm
+// above a floor, with random velocities, so that hundreds of contacts form and break at once.
+World busy_scene(int threads) {
+  WorldSettings s;
+  s.threads = threads;
+  s.dt = 2e-6;
+  s.domain = {{-0.1, -0.1, -0.05}, {0.1, 0.1, 0.3}};
+  World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
+  add_floor(w, 0.2);
+  Random rng(2024);
+  int n = 0;
+  for (int iz = 0; iz < 10; ++iz)
+    for (int iy = 0; iy < 6; ++iy)
+      for (int ix = 0; ix < 6; ++ix, ++n) {
+        const Vec3 centre{(ix - 2.5) * 0.0102, (iy - 2.5) * 0.0102, 0.0055 + iz * 0.0102};
+        BodyDesc d;
+        d.position = centre + rng.unit_vector() * 0.0003;
+        d.velocity = rng.unit_vector() * 1.0;
+        d.angular_velocity = rng.unit_vector() * 20.0;
+        if (n % 9 == 0) {
+          auto mesh = make_granulate({.radius = 0.0048, .triangles = 20, .seed = rng.next_u64()});
+          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
+          EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
+        } else {
+          EXPECT_TRUE(w.add_sphere(rng.uniform(0.004, 0.0049), d).has_value());
+        }
+      }
+  return w;
+}
+
+TEST(Determinism, SameBitsForOneAndTwoThreads) {
+  ASSERT_GE(omp_get_num_procs(), 1);
+  World one = busy_scene(1);
+  World two = busy_scene(2);
+  std::size_t max_contacts = 0;
+  for (int i = 0; i < 1000; ++i) {
+    ASSERT_TRUE(one.step().ok());
+    ASSERT_TRUE(two.step().ok());
+    max_contacts = std::max(max_contacts, one.contacts().size());
+    if (i % 100 == 99) ASSERT_EQ(one.state_hash(), two.state_hash()) << "after step " << i + 1;
+  }
+  EXPECT_GT(max_contacts, 200u);  // the scene is busy enough to exercise the gather
+  EXPECT_EQ(one.state_hash(), two.state_hash());
+  // And a different start gives a different hash (the hash sees the state).
+  World other = busy_scene(1);
+  BodyState s = other.state(5);
+  s.velocity.x += 1e-9;
+  other.set_state(5, s);
+  for (int i = 0; i < 1000; ++i) ASSERT_TRUE(other.step().ok());
+  EXPECT_NE(other.state_hash(), one.state_hash());
+}
+
+TEST(Determinism, MirrorSymmetricSceneStaysSymmetric) {
+  // Spheres placed and launched symmetrically about x = 0 collide with each other, with their
+  // mirror images and with the floor. Sphere–sphere contacts are computed with exactly
+  // antisymmetric formulas and per-body sums are exact (fixed point), so only the sphere–floor
+  // closest points carry round-off asymmetry (1e-18 m); after 20000 steps of collisions the
+  // mirror images agree to 1e-12 m and 1e-9 m/s.
+  WorldSettings s;
+  s.dt = 5e-6;
+  World w = test::make_world(s, test::material(1e4, 0.2, 0.5, 0.02));
+  add_floor(w, 0.3);
+  Random rng(99);
+  std::vector<std::pair<BodyId, BodyId>> mirror;
+  std::vector<std::pair<Vec3, double>> placed;  // no overlap at the start
+  while (mirror.size() < 60) {
+    const double r = rng.uniform(0.003, 0.006);
+    const Vec3 p{rng.uniform(r + 0.0005, 0.06), rng.uniform(-0.03, 0.03), rng.uniform(0.01, 0.1)};
+    bool free_spot = true;
+    for (const auto& [q, rq] : placed)
+      free_spot = free_spot && distance(p, q) > r + rq + 0.0011 &&
+                  distance(Vec3{-p.x, p.y, p.z}, q) > r + rq + 0.0011;
+    if (!free_spot) continue;
+    placed.emplace_back(p, r);
+    placed.emplace_back(Vec3{-p.x, p.y, p.z}, r);
+    const Vec3 v{rng.uniform(-1, 0.2), rng.uniform(-0.3, 0.3), rng.uniform(-1, 0)};
+    const Vec3 om{rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5)};
+    BodyDesc d;
+    d.position = p;
+    d.velocity = v;
+    d.angular_velocity = om;
+    const BodyId a = *w.add_sphere(r, d);
+    // Mirror x -> -x: positions and velocities flip x; angular velocity is a pseudovector:
+    // its y and z flip.
+    d.position = {-p.x, p.y, p.z};
+    d.velocity = {-v.x, v.y, v.z};
+    d.angular_velocity = {om.x, -om.y, -om.z};
+    const BodyId b = *w.add_sphere(r, d);
+    mirror.emplace_back(a, b);
+  }
+  std::size_t contacts = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const StepStatus st = w.step();
+    ASSERT_TRUE(st.ok()) << st.message;
+    contacts += w.contacts().size();
+  }
+  EXPECT_GT(contacts, 10000u);
+  for (auto [a, b] : mirror) {
+    const BodyState& sa = w.state(a);
+    const BodyState& sb = w.state(b);
+    EXPECT_NEAR(sa.position.x, -sb.position.x, 1e-12);
+    EXPECT_NEAR(sa.position.y, sb.position.y, 1e-12);
+    EXPECT_NEAR(sa.position.z, sb.position.z, 1e-12);
+    EXPECT_NEAR(sa.velocity.x, -sb.velocity.x, 1e-9);
+    EXPECT_NEAR(sa.velocity.z, sb.velocity.z, 1e-9);
+    EXPECT_NEAR(sa.angular_velocity.x, sb.angular_velocity.x, 1e-6);
+    EXPECT_NEAR(sa.angular_velocity.y, -sb.angular_velocity.y, 1e-6);
+  }
+}
+
+}  // namespace
+}  // namespace tridem

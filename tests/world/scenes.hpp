@@ -1,0 +1,78 @@
+// Small scenes shared by the world tests: a world with one material, a floor, cubes, spheres.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tridem/tridem.hpp"
+
+namespace tridem::test {
+
+inline TriangleMesh value(Result<TriangleMesh> r) {
+  EXPECT_TRUE(r.has_value()) << (r ? "" : r.error().message);
+  return std::move(r).value();
+}
+
+inline Material material(double k = 1e4, double zeta = 0.1, double mu = 0.5, double mu_r = 0.0,
+                         double density = 700.0) {
+  Material m;
+  m.name = "test";
+  m.density = density;
+  m.stiffness = k;
+  m.damping = zeta;
+  m.friction = mu;
+  m.rolling_friction = mu_r;
+  return m;
+}
+
+// A world with the given settings and material 0.
+inline World make_world(WorldSettings s, const Material& m = material()) {
+  World w(s);
+  auto id = w.add_material(m);
+  EXPECT_TRUE(id.has_value());
+  return w;
+}
+
+// A fixed floor plate with its top face in z = 0: width x depth, `divisions` per face edge
+// (divisions = 1 gives the 12-triangle box: the top face is one triangle pair).
+inline BodyId add_floor(World& w, double size = 1.0, int divisions = 1) {
+  TriangleMesh plate = value(make_box({size, size, 0.1}, divisions));
+  scale_and_translate(plate, 1.0, {0, 0, -0.05});
+  auto shape = w.add_mesh_shape(plate, "floor");
+  EXPECT_TRUE(shape.has_value()) << (shape ? "" : shape.error().message);
+  BodyDesc d;
+  d.name = "floor";
+  d.motion = Motion::fixed;
+  auto id = w.add_mesh(*shape, d);
+  EXPECT_TRUE(id.has_value()) << (id ? "" : id.error().message);
+  return *id;
+}
+
+// A free cube of edge `edge`, centre at `centre`.
+inline BodyId add_cube(World& w, double edge, const Vec3& centre, int divisions = 1,
+                       const Vec3& velocity = {0, 0, 0}) {
+  auto shape = w.add_mesh_shape(value(make_box({edge, edge, edge}, divisions)), "cube");
+  EXPECT_TRUE(shape.has_value()) << (shape ? "" : shape.error().message);
+  BodyDesc d;
+  d.name = "cube";
+  d.position = centre;
+  d.velocity = velocity;
+  auto id = w.add_mesh(*shape, d);
+  EXPECT_TRUE(id.has_value()) << (id ? "" : id.error().message);
+  return *id;
+}
+
+inline BodyId add_sphere(World& w, double r, const Vec3& centre, const Vec3& velocity = {0, 0, 0},
+                         const Vec3& omega = {0, 0, 0}) {
+  BodyDesc d;
+  d.name = "sphere";
+  d.position = centre;
+  d.velocity = velocity;
+  d.angular_velocity = omega;
+  auto id = w.add_sphere(r, d);
+  EXPECT_TRUE(id.has_value()) << (id ? "" : id.error().message);
+  return *id;
+}
+
+}  // namespace tridem::test
