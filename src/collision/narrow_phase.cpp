@@ -271,7 +271,15 @@ void weigh_element(Element& e) {
     e.weighted_point = (0.5 * facing) * e.overlap_moment;
     e.pressure = 0.5 * e.overlap_pressure * facing;
     e.pressure_moment = (0.5 * facing) * e.overlap_pressure_moment;
-    e.face_normal = normalized(e.face_b - e.face_a);
+    // Nearly parallel faces (within 0.1°, where the closest points' direction is noise of the
+    // order of the tilt) take the bisector; beyond 0.5° the closest points' direction (an edge or
+    // a corner on a face gets that face's normal); a smoothstep in between keeps the normal
+    // continuous as a block tilts.
+    const double lo = 0.99996192306417131;  // cos 0.5°
+    const double hi = 0.99999847691328769;  // cos 0.1°
+    const double t = std::clamp((facing - lo) / (hi - lo), 0.0, 1.0);
+    const double beta = t * t * (3.0 - 2.0 * t);
+    e.face_normal = normalized(beta * normalized(e.face_b - e.face_a) + (1.0 - beta) * e.normal);
   } else {
     e.weight = 0.0;
     e.weighted_point = {0.0, 0.0, 0.0};

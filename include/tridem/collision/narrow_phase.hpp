@@ -152,10 +152,11 @@ struct Element {
   // which gives the restoring moment that keeps a block on a slope flat (SPEC §2: the patch point).
   double pressure = 0.0;
   Vec3 pressure_moment{};
-  // For a facing pair, the bisector of the two face normals, normalise(n_b − n_a): the contact
-  // plane of two flat faces. The closest points of two nearly parallel triangles jump between
-  // vertex–face and edge–edge features as the tilt changes, so their direction is noise at the
-  // scale of the tilt; the bisector is smooth and the same however the faces are tessellated.
+  // For a nearly parallel facing pair, the bisector of the two face normals, normalise(n_b − n_a):
+  // the contact plane of two flat faces (blended into `normal` between 0.1° and 0.5° apart). The
+  // closest points of two nearly parallel triangles jump between vertex–face and edge–edge features
+  // as the tilt changes, so their direction is noise at the scale of the tilt; the bisector is
+  // smooth and the same however the faces are tessellated.
   Vec3 face_normal{};
   Aabb region{};               // box of the contact region, grown: adjacency test
   std::int32_t previous = -1;  // previous patch whose normal `distance` is measured along
