@@ -5,7 +5,8 @@ find_package(nlohmann_json CONFIG REQUIRED)
 # The command-line tool, built as build/tridem.
 add_executable(tridem_cli
   tridem/main.cpp
-  tridem/mesh_commands.cpp)
+  tridem/mesh_commands.cpp
+  tridem/run_command.cpp)
 set_target_properties(tridem_cli PROPERTIES OUTPUT_NAME tridem
                                             RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(tridem_cli PRIVATE tridem::tridem CLI11::CLI11 fmt::fmt

@@ -46,6 +46,11 @@ if(TRIDEM_BUILD_APPS)
   add_test(NAME cli.mesh_commands
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_mesh_commands.py
                    $<TARGET_FILE:tridem_cli> ${CMAKE_CURRENT_BINARY_DIR}/cli_work)
+  add_test(NAME cli.run_command
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_run_command.py
+                   $<TARGET_FILE:tridem_cli> ${CMAKE_CURRENT_BINARY_DIR}/cli_run_work
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.run_command PROPERTIES TIMEOUT 600)
 endif()
 
 # An outside CMake project finds the installed library and links tridem::tridem.

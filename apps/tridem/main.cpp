@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "mesh_commands.hpp"
+#include "run_command.hpp"
 #include "tridem/version.hpp"
 
 int main(int argc, char** argv) {
@@ -13,6 +14,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int exit_code = 0;
   tridem::cli::add_mesh_commands(app, exit_code);
+  tridem::cli::add_run_commands(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -729,6 +729,16 @@ void World::Impl::compute_forces() {
       const Vec3 w_t = w_rel - dot(w_rel, c.normal) * c.normal;
       const double c_n = params.damping_ratio * 2.0 * std::sqrt(kin.effective_mass * params.k_n);
       rocking = (-c_n * c.area / (4.0 * std::numbers::pi)) * w_t;
+      // Coulomb friction spread over the area also resists spinning about the normal (a point
+      // contact cannot: a granulate resting on a face would otherwise spin forever). For a
+      // uniform pressure on a disc of the same area the torque is (2/3) μ F_n R, R = sqrt(A/π);
+      // regularised below ω_0 like the rolling torque so that it stops instead of chattering.
+      const double w_n = dot(w_rel, c.normal);
+      const double r_twist = (2.0 / 3.0) * std::sqrt(c.area / std::numbers::pi);
+      const double scale =
+          std::max(std::abs(w_n), params.rolling_omega0 > 0.0 ? params.rolling_omega0
+                                                              : std::numeric_limits<double>::min());
+      rocking -= (params.mu * r.normal_force * r_twist * w_n / scale) * c.normal;
     }
     contact_torque_a[static_cast<std::size_t>(k)] =
         cross(c.point - sa.position, r.force) + r.rolling_torque + rocking;
@@ -1048,6 +1058,7 @@ std::uint64_t scene_signature(const std::vector<BodyKind>& kinds,
 
 void World::save_state(std::vector<unsigned char>& out) const {
   const Impl& w = *impl_;
+  const std::size_t start = out.size();  // the blob is appended: its checksum starts here
   Writer wr{out};
   for (char c : kMagic) wr.put(c);
   wr.put(kFormat);
@@ -1072,8 +1083,8 @@ void World::save_state(std::vector<unsigned char>& out) const {
     wr.put_vector(std::vector<Vec3>(c.begin(), c.end()));
     wr.put_vector(std::vector<double>(r.begin(), r.end()));
   }
-  Hasher h;  // a checksum over everything above catches corruption
-  h.bytes(out.data(), out.size());
+  Hasher h;  // a checksum over the blob catches corruption
+  h.bytes(out.data() + start, out.size() - start);
   wr.put(h.h);
 }
 

@@ -45,7 +45,10 @@ TEST(Rest, GranulatesDroppedIntoABoxSettle) {
   // rest: the kinetic energy falls below 1e-9 J (from 3e-4 J of potential energy), none escapes.
   WorldSettings s;
   s.domain = {{-0.2, -0.2, -0.1}, {0.2, 0.2, 0.5}};
-  World w = test::make_world(s, test::material(1e4, 0.3, 0.5));
+  // ζ_n = ζ_t = 0.3: flat contacts need tangential damping to stop ringing (friction_test.cpp).
+  Material m = test::material(1e4, 0.3, 0.5);
+  m.tangential_damping = 0.3;
+  World w = test::make_world(s, m);
   add_floor(w, 0.12);
   for (int side = 0; side < 4; ++side) {  // walls 0.1 m high around a 0.08 m square
     const bool along_x = side < 2;
