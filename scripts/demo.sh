@@ -1,27 +1,21 @@
 #!/usr/bin/env bash
-# The demo until the hopper exists: generate the shapes of the hopper study and inspect them.
+# The demo: the small hopper discharge of SPEC §6 (64 spheres), then the shapes of the study.
 set -euo pipefail
 tridem="$1"
 out="$2"
 mkdir -p "$out"
 
+echo "== a small hopper discharge (scenarios/hopper_small.toml): 64 wood spheres, square funnel"
+"$tridem" check scenarios/hopper_small.toml
+"$tridem" run scenarios/hopper_small.toml --out "$out/hopper_small"
+
+echo
 echo "== a 20-triangle granulate with the volume of an 11.1 mm sphere (SPEC §6)"
-"$tridem" mesh-gen granulate --radius 0.00555 --triangles 20 --volume 7.1619e-7 --seed 7 \
+"$tridem" mesh-gen granulate --radius 0.005544 --triangles 20 --volume 7.142857e-7 --seed 7 \
   -o "$out/granulate.stl"
 "$tridem" mesh-info "$out/granulate.stl" --density 700
 
 echo
-echo "== the hopper funnel of SPEC §6"
-"$tridem" mesh-gen hopper --top-width 0.2 --outlet-width 0.05 --height 0.1333 \
-  --wall-thickness 0.005 -o "$out/hopper.stl"
-"$tridem" mesh-info "$out/hopper.stl" --density 700
-
-echo
-echo "== the floor plate and an icosphere"
-"$tridem" mesh-gen plate --width 0.32 --depth 0.32 --thickness 0.005 -o "$out/floor.stl"
-"$tridem" mesh-gen icosphere --radius 0.00555 --subdivisions 2 -o "$out/icosphere.obj"
-"$tridem" mesh-info "$out/icosphere.obj" --density 700 --json
-
-echo
-echo "tridem demo: meshes written to $out/ (granulate.stl, hopper.stl, floor.stl, icosphere.obj);"
-echo "open them in ParaView, or inspect any STL/OBJ with: $tridem mesh-info FILE"
+echo "tridem demo: results in $out/hopper_small/ — summary.json, traces.csv, final.png, and"
+echo "snapshot.pvd (open it in ParaView; Glyph the spheres by 'diameter', scale factor 1)."
+echo "Inspect any STL/OBJ with: $tridem mesh-info FILE"
