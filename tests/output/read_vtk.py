@@ -365,6 +365,12 @@ else:
     with open(script, "w") as f:
         f.write(PV_SCRIPT)
     r = subprocess.run([pvbatch, script, out], capture_output=True, text=True, timeout=300)
+if pvbatch is not None and "No module named 'paraview'" in r.stdout + r.stderr:
+    # pvbatch found but its embedded Python cannot import paraview (another Python's environment
+    # variables leak into it): the optional ParaView check cannot run here.
+    skipped += 1
+    print("skip ParaView check: pvbatch cannot import paraview in this environment")
+elif pvbatch is not None:
     lines = {ln.split(" ", 1)[0]: ln.split(" ", 1)[1] for ln in r.stdout.splitlines()
              if ln.split(" ", 1)[0] in ("TIMES", "GLYPH")}
     blocks = [ln for ln in r.stdout.splitlines() if ln.startswith("BLOCKS")]
