@@ -18,6 +18,8 @@ std::string reason(int err) { return std::generic_category().message(err); }
 // Distinguishes the temporary files of concurrent writers in one process.
 std::atomic<unsigned> temp_counter{0};
 
+}  // namespace
+
 bool write_all(int fd, std::string_view bytes, int& err) {
   while (!bytes.empty()) {
     const ssize_t n = ::write(fd, bytes.data(), bytes.size());
@@ -30,8 +32,6 @@ bool write_all(int fd, std::string_view bytes, int& err) {
   }
   return true;
 }
-
-}  // namespace
 
 Result<void> write_file_atomic(const std::filesystem::path& path, std::string_view bytes) {
   const std::string p = path.string();

@@ -14,4 +14,8 @@ namespace tridem::io_detail {
 // names `path` and the reason.
 Result<void> write_file_atomic(const std::filesystem::path& path, std::string_view bytes);
 
+// Writes all of `bytes` to the open descriptor, retrying short writes and EINTR; false with the
+// errno in `err` on failure.
+bool write_all(int fd, std::string_view bytes, int& err);
+
 }  // namespace tridem::io_detail

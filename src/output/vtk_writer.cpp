@@ -536,22 +536,7 @@ Result<void> write_vtp_mesh(const std::filesystem::path& path, std::span<const V
 
 // --- TraceWriter ----------------------------------------------------------------------------
 
-namespace {
-
-bool write_all(int fd, std::string_view bytes, int& err) {
-  while (!bytes.empty()) {
-    const ssize_t n = ::write(fd, bytes.data(), bytes.size());
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      err = errno;
-      return false;
-    }
-    bytes.remove_prefix(static_cast<std::size_t>(n));
-  }
-  return true;
-}
-
-}  // namespace
+using io_detail::write_all;
 
 TraceWriter::TraceWriter(std::filesystem::path path) : path_(std::move(path)) {}
 

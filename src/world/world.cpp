@@ -868,25 +868,18 @@ StepStatus World::Impl::integrate() {
 StepStatus World::step() {
   Impl& w = *impl_;
   if (!w.started) w.start();
-  auto t0 = Clock::now();
-  w.broad_phase();
-  w.profile.broad_phase = seconds_since(t0);
-
-  t0 = Clock::now();
-  w.narrow_phase();
-  w.profile.narrow_phase = seconds_since(t0);
-
-  t0 = Clock::now();
-  w.contact_update();
-  w.profile.contact_update = seconds_since(t0);
-
-  t0 = Clock::now();
-  w.compute_forces();
-  w.profile.forces = seconds_since(t0);
-
-  t0 = Clock::now();
-  StepStatus status = w.integrate();
-  w.profile.integration = seconds_since(t0);
+  // Runs one stage and records its wall time in the profile.
+  auto timed = [](double& seconds, auto&& stage) {
+    const auto t0 = Clock::now();
+    stage();
+    seconds = seconds_since(t0);
+  };
+  StepStatus status;
+  timed(w.profile.broad_phase, [&] { w.broad_phase(); });
+  timed(w.profile.narrow_phase, [&] { w.narrow_phase(); });
+  timed(w.profile.contact_update, [&] { w.contact_update(); });
+  timed(w.profile.forces, [&] { w.compute_forces(); });
+  timed(w.profile.integration, [&] { status = w.integrate(); });
 
   // Energy budget: what the contacts dissipated is what the mechanical energy lost (kinematic
   // bodies doing work would show up here too).
