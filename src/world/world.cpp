@@ -395,7 +395,12 @@ double World::Impl::compute_auto_dt() const {
   double h = settings.dt_fraction_of_contact_period * contact_period(m_eff, k_max);
   const Vec3 extent = is_empty(scene) ? Vec3{0, 0, 0} : scene.max - scene.min;
   const double g = norm(settings.gravity);
-  const double height = g > 0 ? std::abs(dot(extent, settings.gravity)) / g : 0.0;
+  // The scene box's extent along gravity: Σ |extent_i g_i| / |g|.
+  const Vec3& gv = settings.gravity;
+  const double height =
+      g > 0
+          ? (extent.x * std::abs(gv.x) + extent.y * std::abs(gv.y) + extent.z * std::abs(gv.z)) / g
+          : 0.0;
   const double v_fall = std::sqrt(2.0 * g * height);
   const double v = std::max(v_max, v_fall);
   const double length = settings.contact_range > 0 ? settings.contact_range : r_min;
