@@ -502,6 +502,7 @@ PatchGeometry aggregate(const std::vector<Element>& elements, std::span<const st
   if (!(norm2(p.normal) > 0.0)) p.normal = elements[deepest].normal;
   p.distance = dmin;
   p.force_distance = w > 0.0 ? range - pw / w : dmin;
+  p.pressure = w > 0.0 ? pw : 0.0;
   p.elements = static_cast<std::uint32_t>(group.size());
   return p;
 }

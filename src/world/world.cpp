@@ -655,6 +655,8 @@ void World::Impl::narrow_phase() {
       ct.penetration = settings.contact_range - po.patch.distance;
       ct.area = po.patch.area;
       ct.force_penetration = settings.contact_range - po.patch.force_distance;
+      ct.pressure = po.patch.pressure;
+      ct.reference_area = ct.area;
       const Quat to_b = conjugate(states[c.b].orientation);
       ct.local_normal = rotate(to_b, ct.normal);
       ct.local_point = rotate(to_b, ct.point - states[c.b].position);
@@ -677,7 +679,18 @@ void World::Impl::contact_update() {
       const Contact& old = previous_contacts[static_cast<std::size_t>(p)];
       c.spring = old.spring;  // rotated into the new tangent plane by the law
       c.age = old.age + 1;
+      c.reference_area = std::max(c.reference_area, old.reference_area);
     }
+    // A flat patch is a Winkler foundation of fixed stiffness per area κ = k/A_ref: normal force
+    // κ ∫(ε − h) dA at the centre of pressure, which is the exact resultant (force and couple) of
+    // the pressure field and derives from the potential ½ κ ∫(ε − h)² dA. With κ = k/A for the
+    // current in-range area A instead, a face tilted so that part of it leaves the range (a block
+    // on a slope: the friction couple moves the centre of pressure beyond the kern) stiffens as
+    // it lifts, the law is not conservative and pumps a rocking/hopping limit cycle; the block
+    // creeps down a slope it should rest on. A_ref is the largest area the patch has had since it
+    // formed: tessellation-independent, equal to A for a face in full contact (so k δ there), and
+    // only ever lowering the stored energy when it grows.
+    if (c.area > 0.0 && c.reference_area > 0.0) c.force_penetration = c.pressure / c.reference_area;
     max_pen = std::max(max_pen, c.penetration);
     if (settings.contact_range > 0 && c.penetration > settings.contact_range) ++punch;
   }

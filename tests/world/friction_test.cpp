@@ -24,14 +24,14 @@ WorldSettings incline(double theta) {
   return s;
 }
 
-// A flat contact is a damped oscillator in three ways: normal, tangential (the Cundall–Strack
-// spring) and rocking. With the study's ζ = 0.1 and no tangential damping, a block released on a
-// slope rings, and the ringing of the stiction spring coupled with rocking does not die out: the
-// block chatters (see docs/architecture.md, known limitations). The block tests therefore use
-// ζ_n = ζ_t = 0.3, which damps all three; the friction closed forms do not depend on damping.
+// The block tests use the study's damping: ζ_n = 0.1 and no tangential damping. A block on a slope
+// carries the friction couple by moving its centre of pressure beyond the kern of its face, so
+// part of the face leaves the contact range; the flat patch's Winkler foundation keeps a fixed
+// stiffness per area (k over the patch's reference area), which keeps the law conservative there
+// and the block at rest (with κ = k over the current in-range area it chattered and crept).
 Material block_material(double k, double mu) {
-  Material m = test::material(k, 0.3, mu);
-  m.tangential_damping = 0.3;
+  Material m = test::material(k, 0.1, mu);
+  m.tangential_damping = 0.0;
   return m;
 }
 

@@ -70,6 +70,9 @@ struct PatchGeometry {
   // has uniform penetration, so this equals `distance` and the SPEC's k δ. Point and edge contacts
   // (area 0): `distance`.
   double force_distance = 0.0;
+  // ∫(ε − h) dA over the facing faces' overlap [m³] (0 for point/edge contacts):
+  // range − force_distance = pressure / area.
+  double pressure = 0.0;
   std::uint32_t elements = 0;  // contact elements merged into the patch
   // Index into the `previous` patches passed in that this patch continues, or -1 for a new one.
   std::int32_t previous = -1;

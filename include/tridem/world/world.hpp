@@ -111,7 +111,12 @@ struct Contact {
   // force_distance), δ itself for point and edge contacts and for spheres.
   double force_penetration = 0;
   double area = 0;  // projected overlap area of facing faces [m²]; 0 for point contacts
-  Vec3 spring{};    // Cundall–Strack tangential displacement [m]
+  // ∫(ε − h) dA over a flat patch [m³] (PatchGeometry::pressure), and the largest area the patch
+  // has had since it formed [m²]: the fixed reference area of its Winkler foundation, so that
+  // force_penetration = pressure / reference_area (see World::Impl::contact_update).
+  double pressure = 0;
+  double reference_area = 0;
+  Vec3 spring{};  // Cundall–Strack tangential displacement [m]
   // The normal and point in b's body frame: the patch's memory moves with b (a rotating drum
   // carries its contacts along), and is turned back into the world frame for the next step.
   Vec3 local_normal{};
