@@ -68,3 +68,9 @@ find_program(TRIDEM_CLANG_FORMAT NAMES clang-format clang-format-14 REQUIRED)
 add_test(NAME format.clang_format
          COMMAND ${CMAKE_COMMAND} -DCLANG_FORMAT=${TRIDEM_CLANG_FORMAT}
                  -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/format_check.cmake)
+
+# Under TRIDEM_SANITIZE the tool's own runs must not fail on fontconfig's process-wide caches.
+if(TRIDEM_SANITIZE AND TRIDEM_BUILD_APPS)
+  set_tests_properties(cli.mesh_commands cli.run_command PROPERTIES
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
+endif()
