@@ -199,6 +199,24 @@ struct World::Impl {
   }
 
   // ---- set-up -----------------------------------------------------------------------------
+  // Appends one body to every per-body array; returns its id.
+  BodyId push_body(const BodyDesc& desc, BodyKind kind, ShapeId shape, double radius,
+                   const BodyState& state, const BodyInertia& inertia) {
+    const auto id = static_cast<BodyId>(states.size());
+    names.push_back(desc.name);
+    kinds.push_back(kind);
+    motions.push_back(desc.motion);
+    active.push_back(1);
+    body_material.push_back(desc.material);
+    body_shape.push_back(shape);
+    radii.push_back(radius);
+    states.push_back(state);
+    inertias.push_back(inertia);
+    forces.push_back({});
+    torques.push_back({});
+    mesh_world.emplace_back();
+    return id;
+  }
   void start();
   double compute_auto_dt() const;
   double mechanical_energy() const;
@@ -291,23 +309,10 @@ Result<BodyId> World::add_sphere(double radius, const BodyDesc& desc) {
     const double i = 0.4 * mass * radius * radius;
     inertia = BodyInertia::of(mass, {i, i, i});
   }
-  const auto id = static_cast<BodyId>(w.states.size());
-  w.names.push_back(desc.name);
-  w.kinds.push_back(BodyKind::sphere);
-  w.motions.push_back(desc.motion);
-  w.active.push_back(1);
-  w.body_material.push_back(desc.material);
-  w.body_shape.push_back(0);
-  w.radii.push_back(radius);
-  w.states.push_back(
-      {desc.position, normalized(desc.orientation), desc.velocity, desc.angular_velocity});
-  if (desc.motion == Motion::fixed)
-    w.states.back().velocity = w.states.back().angular_velocity = {};
-  w.inertias.push_back(inertia);
-  w.forces.push_back({});
-  w.torques.push_back({});
-  w.mesh_world.emplace_back();
-  return id;
+  BodyState state{desc.position, normalized(desc.orientation), desc.velocity,
+                  desc.angular_velocity};
+  if (desc.motion == Motion::fixed) state.velocity = state.angular_velocity = {};
+  return w.push_body(desc, BodyKind::sphere, 0, radius, state, inertia);
 }
 
 Result<BodyId> World::add_mesh(ShapeId shape, const BodyDesc& desc) {
@@ -338,19 +343,7 @@ Result<BodyId> World::add_mesh(ShapeId shape, const BodyDesc& desc) {
   } else if (desc.motion == Motion::fixed) {
     state.velocity = state.angular_velocity = {};
   }
-  const auto id = static_cast<BodyId>(w.states.size());
-  w.names.push_back(desc.name);
-  w.kinds.push_back(BodyKind::mesh);
-  w.motions.push_back(desc.motion);
-  w.active.push_back(1);
-  w.body_material.push_back(desc.material);
-  w.body_shape.push_back(shape);
-  w.radii.push_back(radius);
-  w.states.push_back(state);
-  w.inertias.push_back(inertia);
-  w.forces.push_back({});
-  w.torques.push_back({});
-  w.mesh_world.emplace_back();
+  const BodyId id = w.push_body(desc, BodyKind::mesh, shape, radius, state, inertia);
   w.update_mesh_world(id);
   if (desc.motion != Motion::free) {
     double r = 0.0;
