@@ -608,12 +608,15 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
   for (const std::uint64_t key : s.keys) {
     const auto t = static_cast<std::uint32_t>(key);
     if (boxes && box_gap(sphere_box, mesh.triangle_boxes[t]) > range) continue;
-    const Triangle tri = mesh.triangle(t);
+    // On the canonical corner order (mirror_canonical), like closest_point_on_triangle: a sphere
+    // and its mirror image against mirror-image triangles get mirror-image elements, bit for bit.
+    bool reversed = false;
+    const Triangle tri = mirror_canonical(mesh.triangle(t), reversed);
     const Vec3 q = closest_point_on_triangle(centre, tri);
     const Vec3 v = centre - q;
     const double len = norm(v);
-    const Vec3 big_n = area_normal(tri);
-    const Vec3 nt = normalized(big_n);
+    const Vec3 big_n = area_normal(tri);  // of the canonical order: inward when reversed
+    const Vec3 nt = reversed ? -normalized(big_n) : normalized(big_n);
     Element e;
     e.tb = t;
     e.on_b = q;

@@ -15,6 +15,7 @@
 // dropped when the normal is not a trustworthy direction (kSin2Min).
 #include "tridem/geometry/closest_points.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -93,6 +94,18 @@ inline Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
   const double l2 = norm2(ab);
   const double t = l2 > 0.0 ? clamp01(dot(p - a, ab) / l2) : 0.0;
   return a + ab * t;
+}
+
+// The closest point to p on the segment [a, b], as a symmetric function of its ends: from the
+// midpoint m along the half-edge h, s = (p − m)·h / h·h clamped to [−1, 1]. Swapping a and b
+// negates h and s exactly and leaves m (a commutative sum) alone, so both triangles that share
+// an edge give the same point bit for bit, whatever their corner orders.
+inline Vec3 closest_on_edge(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 m = 0.5 * (a + b), h = 0.5 * (b - a);
+  const double h2 = norm2(h);
+  if (!(h2 > 0.0)) return m;
+  const double s = std::clamp(dot(p - m, h) / h2, -1.0, 1.0);
+  return m + h * s;
 }
 
 // A degenerate (or sliver) triangle is its three edges, to within its width.
@@ -448,7 +461,12 @@ Vec3 fallback_normal(const Prep& A, const Prep& B) {
 
 }  // namespace
 
-Vec3 closest_point_on_triangle(const Vec3& p, const Triangle& t) {
+Vec3 closest_point_on_triangle(const Vec3& p, const Triangle& triangle) {
+  // On the canonical corner order, so that the mirror image of the query gives the mirror image
+  // of the answer bit for bit (SPEC §5: a symmetric hopper stays symmetric); points on an edge
+  // are computed from the edge alone (closest_on_edge), so the two triangles sharing it agree.
+  bool reversed = false;
+  const Triangle t = mirror_canonical(triangle, reversed);
   const Vec3 ab = t.b - t.a, ac = t.c - t.a, ap = p - t.a;
   const Vec3 n = cross(ab, ac);
   const double n2 = norm2(n);
@@ -462,23 +480,14 @@ Vec3 closest_point_on_triangle(const Vec3& p, const Triangle& t) {
   const double d3 = dot(ab, bp), d4 = dot(ac, bp);
   if (d3 >= 0.0 && d4 <= d3) return t.b;
   const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
-    const double den = d1 - d3;
-    return t.a + ab * (den > 0.0 ? clamp01(d1 / den) : 0.0);
-  }
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return closest_on_edge(p, t.a, t.b);
   const Vec3 cp = p - t.c;
   const double d5 = dot(ab, cp), d6 = dot(ac, cp);
   if (d6 >= 0.0 && d5 <= d6) return t.c;
   const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
-    const double den = d2 - d6;
-    return t.a + ac * (den > 0.0 ? clamp01(d2 / den) : 0.0);
-  }
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return closest_on_edge(p, t.a, t.c);
   const double va = d3 * d6 - d5 * d4;
-  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
-    const double den = (d4 - d3) + (d5 - d6);
-    return t.b + (t.c - t.b) * (den > 0.0 ? clamp01((d4 - d3) / den) : 0.0);
-  }
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) return closest_on_edge(p, t.b, t.c);
   // Face region. Ericson's barycentrics va, vb, vc cancel (products of size |ab|^2 |ap|^2 summing
   // to |n|^2), so project along the normal instead: error eps |ap| rather than eps |ap|^2 / |ab|.
   return p - n * (dot(n, ap) / n2);

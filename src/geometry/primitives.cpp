@@ -32,12 +32,24 @@ std::vector<double> grid_lines(double s, int n) {
   return g;
 }
 
-// Appends the triangles (c, p_i, p_{i+1}) of the quadrilateral p0 p1 p2 p3 (counter-clockwise
-// seen from outside) fanned from the vertex mean c; a fan from an interior point keeps any
-// mirror symmetry the quadrilateral has.
-void fan_quad(std::vector<Triangle>& soup, const Vec3 (&p)[4]) {
-  const Vec3 c = ((p[0] + p[1]) + (p[2] + p[3])) * 0.25;
-  for (int i = 0; i < 4; ++i) soup.push_back({c, p[i], p[(i + 1) % 4]});
+// Appends the quadrilateral q0 q1 q2 q3 (planar, counter-clockwise seen from outside, lying in the
+// quadrant x >= 0, y >= 0) as the triangles (q0, q1, q2), (q0, q2, q3), and their images under
+// the mirrors x -> -x, y -> -y and both (a mirror reverses the corner order, so that normals
+// still point outward). Mirror images are exact in floating point, so a mesh assembled this way
+// is symmetric to the bit about x = 0 and y = 0, and no triangle straddles either plane: every
+// triangle's mirror image is another triangle with its corners in the mirrored order, which is
+// what a mirror-symmetric simulation needs (SPEC §5).
+void add_mirrored_quad(std::vector<Triangle>& soup, const Vec3 (&q)[4]) {
+  const Triangle t[2] = {{q[0], q[1], q[2]}, {q[0], q[2], q[3]}};
+  for (const Triangle& tri : t) {
+    const auto mx = [](const Vec3& p) { return Vec3{-p.x, p.y, p.z}; };
+    const auto my = [](const Vec3& p) { return Vec3{p.x, -p.y, p.z}; };
+    const auto mxy = [](const Vec3& p) { return Vec3{-p.x, -p.y, p.z}; };
+    soup.push_back(tri);
+    soup.push_back({mx(tri.a), mx(tri.c), mx(tri.b)});
+    soup.push_back({my(tri.a), my(tri.c), my(tri.b)});
+    soup.push_back({mxy(tri.a), mxy(tri.b), mxy(tri.c)});
+  }
 }
 
 }  // namespace
@@ -139,11 +151,17 @@ Result<TriangleMesh> make_plate(double width, double depth, double thickness) {
     return Error{field_error("plate", "depth", "must be finite and > 0")};
   if (!positive_finite(thickness))
     return Error{field_error("plate", "thickness", "must be finite and > 0")};
-  Result<TriangleMesh> box = make_box({width, depth, thickness}, 1);
-  if (!box) return box;
-  // z in {-t/2, +t/2} minus t/2: the top lands on 0 exactly, the bottom on -t exactly.
-  for (Vec3& p : box->vertices) p.z -= 0.5 * thickness;
-  return box;
+  // The quarter x >= 0, y >= 0 of each face, mirrored into the other three (add_mirrored_quad):
+  // 8 triangles per horizontal face, 4 per side, 32 in all. Top in z = 0, bottom in z = -t.
+  const double w = 0.5 * width, d = 0.5 * depth, t = -thickness;
+  const Vec3 quarter[4][4] = {{{0, 0, 0}, {w, 0, 0}, {w, d, 0}, {0, d, 0}},   // top, normal +z
+                              {{0, 0, t}, {0, d, t}, {w, d, t}, {w, 0, t}},   // bottom, normal -z
+                              {{w, 0, t}, {w, d, t}, {w, d, 0}, {w, 0, 0}},   // +x side
+                              {{0, d, t}, {0, d, 0}, {w, d, 0}, {w, d, t}}};  // +y side
+  std::vector<Triangle> soup;
+  soup.reserve(32);
+  for (const auto& q : quarter) add_mirrored_quad(soup, q);
+  return weld(soup);
 }
 
 Result<TriangleMesh> make_hopper(const HopperParams& params) {
@@ -171,30 +189,27 @@ Result<TriangleMesh> make_hopper(const HopperParams& params) {
   const double off = h.wall_thickness * L / H;
   const double b0 = a0 + off, b1 = a1 + off;
 
-  // The four trapezoids of the +x side (corners counter-clockwise seen from outside the solid);
-  // the other sides are its images under the rotations by 90 degrees about z, which only swap
-  // and negate coordinates, so the mesh is symmetric to the bit.
-  const Vec3 side[4][4] = {
+  // The four trapezoids of the +x side, cut at y = 0; their halves with y >= 0 (corners
+  // counter-clockwise seen from outside the solid) and the images of those under the diagonal
+  // mirror x <-> y (the +y side) make the quadrant x >= 0, y >= 0; add_mirrored_quad mirrors it
+  // into the other three, so the mesh is symmetric to the bit about x = 0, y = 0 (and x = y).
+  const Vec3 half[4][4] = {
       // inner wall: the outward normal of the solid points to the axis (into the hollow)
-      {{a0, -a0, 0}, {a1, -a1, H}, {a1, a1, H}, {a0, a0, 0}},
+      {{a0, 0, 0}, {a1, 0, H}, {a1, a1, H}, {a0, a0, 0}},
       // outer wall
-      {{b0, -b0, 0}, {b0, b0, 0}, {b1, b1, H}, {b1, -b1, H}},
+      {{b0, 0, 0}, {b0, b0, 0}, {b1, b1, H}, {b1, 0, H}},
       // top rim, z = H, normal +z
-      {{a1, -a1, H}, {b1, -b1, H}, {b1, b1, H}, {a1, a1, H}},
+      {{a1, 0, H}, {b1, 0, H}, {b1, b1, H}, {a1, a1, H}},
       // bottom rim, z = 0, normal -z
-      {{a0, -a0, 0}, {a0, a0, 0}, {b0, b0, 0}, {b0, -b0, 0}}};
+      {{a0, 0, 0}, {a0, a0, 0}, {b0, b0, 0}, {b0, 0, 0}}};
   std::vector<Triangle> soup;
   soup.reserve(64);
-  for (int k = 0; k < 4; ++k) {
-    for (const auto& quad : side) {
-      Vec3 q[4];
-      for (int i = 0; i < 4; ++i) {
-        Vec3 p = quad[i];
-        for (int r = 0; r < k; ++r) p = {-p.y, p.x, p.z};  // rotate by 90 degrees about z
-        q[i] = p;
-      }
-      fan_quad(soup, q);
-    }
+  for (const auto& quad : half) {
+    add_mirrored_quad(soup, quad);
+    // The diagonal mirror reverses the orientation: swapped coordinates, reversed corners.
+    Vec3 swapped[4];
+    for (int i = 0; i < 4; ++i) swapped[i] = Vec3{quad[3 - i].y, quad[3 - i].x, quad[3 - i].z};
+    add_mirrored_quad(soup, swapped);
   }
   return weld(soup);
 }

@@ -123,9 +123,14 @@ Mat3 rotation(const Vec3& axis, double angle) {
   return to_matrix(Quat::from_axis_angle(normalized(axis), angle));
 }
 
-// Floors: 4 m x 4 m, top face in z = 0 exactly. Coarse: 2 triangles on top (make_plate).
+// Floors: 4 m x 4 m, top face in z = 0 exactly. Coarse: 2 triangles on top (a box of one
+// division; make_plate cuts every face into mirror-symmetric quarters, 8 triangles on top).
 // Fine: 20 x 20 squares, 800 triangles on top.
-Body coarse_floor(double thickness = 0.5) { return Body(*make_plate(4.0, 4.0, thickness)); }
+Body coarse_floor(double thickness = 0.5) {
+  TriangleMesh m = *make_box({4.0, 4.0, thickness}, 1);
+  for (Vec3& v : m.vertices) v.z -= 0.5 * thickness;  // the top lands on 0 exactly
+  return Body(std::move(m));
+}
 Body fine_floor() {
   TriangleMesh m = *make_box({4.0, 4.0, 0.5}, 20);
   for (Vec3& v : m.vertices) v.z -= 0.25;  // {-0.25, 0.25} - 0.25: the top lands on 0 exactly

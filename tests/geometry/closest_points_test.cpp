@@ -606,6 +606,47 @@ TEST(ClosestPointOnTriangle, RandomAgainstBruteForce) {
   EXPECT_EQ(fails, 0) << first;
 }
 
+// SPEC §5: a mirror-symmetric scene stays symmetric only if the mirror image of a query gives the
+// mirror image of its answer bit for bit. Triangles in x > 0 (so not straddling x = 0) and their
+// mirror images with reversed corners (as a mirrored mesh holds them), every corner order, and
+// queries in every region: bitwise equality, no tolerance. Also: two triangles sharing an edge
+// give the same point on it bit for bit (the sphere–mesh patch rule compares their distances).
+TEST(ClosestPointOnTriangle, MirrorImagesAndCornerOrdersAgreeBitForBit) {
+  Random rng(11);
+  const auto mx = [](const Vec3& v) { return Vec3{-v.x, v.y, v.z}; };
+  const auto my = [](const Vec3& v) { return Vec3{v.x, -v.y, v.z}; };
+  int fails = 0;
+  std::string first;
+  for (int k = 0; k < 20000; ++k) {
+    const double L = k % 2 == 0 ? 0.1 : 1e3;
+    const auto rp = [&] {
+      return Vec3{rng.uniform(0.01, 1), rng.uniform(0.01, 1), rng.uniform(-1, 1)} * L;
+    };
+    const Triangle t{rp(), rp(), rp()};
+    const Vec3 p = Vec3{rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-2, 2)} * L;
+    const Vec3 q = closest_point_on_triangle(p, t);
+    const Triangle perms[6] = {{t.a, t.b, t.c}, {t.b, t.c, t.a}, {t.c, t.a, t.b},
+                               {t.a, t.c, t.b}, {t.c, t.b, t.a}, {t.b, t.a, t.c}};
+    bool ok = true;
+    for (const Triangle& u : perms) {
+      ok &= closest_point_on_triangle(p, u) == q;
+      ok &= closest_point_on_triangle(mx(p), {mx(u.a), mx(u.c), mx(u.b)}) == mx(q);
+      ok &= closest_point_on_triangle(my(p), {my(u.a), my(u.c), my(u.b)}) == my(q);
+    }
+    // A neighbour across edge ab (its third corner mirrored through the edge's midpoint): for a
+    // query whose closest point lies on that edge, both give the same point.
+    const Triangle n{t.b, t.a, t.a + t.b - t.c};
+    const Vec3 qn = closest_point_on_triangle(p, n);
+    const Vec3 ab = t.b - t.a;
+    const double s = dot(q - t.a, ab) / dot(ab, ab);
+    if (s > 0.01 && s < 0.99 && distance(q, t.a + ab * s) < 1e-12 * L &&
+        distance(qn, t.a + ab * s) < 1e-12 * L)
+      ok &= qn == q;
+    if (!ok && fails++ == 0) first = show(t) + show(p);
+  }
+  EXPECT_EQ(fails, 0) << first;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Exact predicates and the intersection decision against exact integer arithmetic.
 // ---------------------------------------------------------------------------------------------

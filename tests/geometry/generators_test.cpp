@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -102,6 +104,8 @@ TEST(Plate, TopAtZeroCentredOnTheAxis) {
   Result<TriangleMesh> m = make_plate(0.32, 0.32, 0.01);
   ASSERT_TRUE(m);
   expect_solid(*m, "plate");
+  EXPECT_EQ(m->triangle_count(), 32u);  // every face cut into mirror-symmetric quarters
+  EXPECT_NEAR(mass_properties(*m).volume, 0.32 * 0.32 * 0.01, 1e-15);
   const Aabb b = bounds(*m);
   EXPECT_EQ(b.max.z, 0.0);
   EXPECT_EQ(b.min.z, -0.01);
@@ -129,9 +133,10 @@ TEST(Hopper, SpecFunnel) {
   Result<TriangleMesh> m = make_hopper(p);
   ASSERT_TRUE(m);
   expect_solid(*m, "hopper");
-  // 16 trapezoids (inner, outer, top rim, bottom rim on four sides) fanned into 4 triangles
-  // each; 16 corners + 16 fan centres. Euler characteristic V - E + F = 32 - 96 + 64 = 0: one
-  // handle (the funnel's hole), as a closed ring must have.
+  // 16 trapezoids (inner, outer, top rim, bottom rim on four sides), each cut in half on its
+  // mirror plane, each half in 2 triangles; 16 corners + 16 midpoints on the mirror planes. Euler
+  // characteristic V - E + F = 32 - 96 + 64 = 0: one handle (the funnel's hole), as a closed ring
+  // must have.
   EXPECT_EQ(m->triangle_count(), 64u);
   EXPECT_EQ(m->vertex_count(), 32u);
   const long euler = static_cast<long>(m->vertex_count()) -
@@ -181,6 +186,45 @@ TEST(Hopper, SpecFunnel) {
   EXPECT_NEAR(dot(n, Vec3{a0 + off, 0, 0} - Vec3{a0, 0, 0}), p.wall_thickness, 1e-17);
   EXPECT_NEAR(dot(n, Vec3{a1 + off, 0, h} - Vec3{a0, 0, 0}), p.wall_thickness, 1e-17);
   EXPECT_EQ(b.max.x, a1 + off);
+}
+
+// SPEC §5: every triangle's mirror image about x = 0 and about y = 0 is a triangle of the mesh
+// with the mirrored corners in reversed order (so its normal is the mirrored normal), and no
+// triangle straddles a mirror plane (closest_point_on_triangle is mirror-exact only then).
+void expect_mirror_triangulated(const TriangleMesh& m, const char* what) {
+  using Key = std::tuple<double, double, double>;
+  auto key = [](const Vec3& v) { return Key{v.x, v.y, v.z}; };
+  // A triangle as its cyclic sequence starting at the smallest corner.
+  auto cyclic = [&](Key a, Key b, Key c) {
+    std::array<Key, 3> k{a, b, c};
+    const auto i = static_cast<std::size_t>(std::min_element(k.begin(), k.end()) - k.begin());
+    return std::array<Key, 3>{k[i], k[(i + 1) % 3], k[(i + 2) % 3]};
+  };
+  std::set<std::array<Key, 3>> tris;
+  for (std::size_t t = 0; t < m.triangle_count(); ++t) {
+    const Triangle tri = m.triangle(t);
+    tris.insert(cyclic(key(tri.a), key(tri.b), key(tri.c)));
+  }
+  for (std::size_t t = 0; t < m.triangle_count(); ++t) {
+    const Triangle tri = m.triangle(t);
+    const Vec3 v[3] = {tri.a, tri.b, tri.c};
+    for (int axis = 0; axis < 2; ++axis) {
+      auto mirror = [&](Vec3 p) {
+        p[axis] = -p[axis];
+        return key(p);
+      };
+      EXPECT_TRUE(tris.count(cyclic(mirror(v[0]), mirror(v[2]), mirror(v[1]))))
+          << what << " triangle " << t << " has no mirror image about axis " << axis;
+      const double lo = std::min({v[0][axis], v[1][axis], v[2][axis]});
+      const double hi = std::max({v[0][axis], v[1][axis], v[2][axis]});
+      EXPECT_FALSE(lo < 0.0 && hi > 0.0) << what << " triangle " << t << " straddles " << axis;
+    }
+  }
+}
+
+TEST(Hopper, MirrorTriangulatedWithoutStraddlingTriangles) {
+  expect_mirror_triangulated(*make_hopper(HopperParams{}), "hopper");
+  expect_mirror_triangulated(*make_plate(0.32, 0.3, 0.01), "plate");
 }
 
 TEST(Hopper, RefusesBadParameters) {

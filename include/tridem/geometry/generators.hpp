@@ -44,8 +44,9 @@ Result<TriangleMesh> make_box(const Vec3& size, int divisions = 1);
 // The square hopper funnel of SPEC §6, axis along z: the inner surface is a frustum whose square
 // outlet (edge outlet_width) lies in the plane z = 0 and whose square top opening (edge
 // top_width) lies in z = height; the wall has thickness wall_thickness measured normal to the
-// inner surface, outside it. Triangulated mirror-symmetrically about x = 0 and y = 0 (every
-// trapezoid is fanned from its centroid).
+// inner surface, outside it. Triangulated mirror-symmetrically about x = 0 and y = 0 to the bit,
+// with no triangle straddling either plane (every trapezoid is cut on it): each triangle's mirror
+// image is a triangle of the mesh with mirrored corners, 64 triangles in all.
 struct HopperParams {
   double top_width = 0.20;        // m
   double outlet_width = 0.05;     // m
@@ -55,7 +56,8 @@ struct HopperParams {
 Result<TriangleMesh> make_hopper(const HopperParams& params);
 
 // A floor plate: a box of width (x) by depth (y) by thickness (z), centred on the z axis, its top
-// face in the plane z = 0.
+// face in the plane z = 0. Triangulated like the hopper, mirror-symmetrically about x = 0 and
+// y = 0 with no triangle straddling them (32 triangles: each face cut into quarters).
 Result<TriangleMesh> make_plate(double width, double depth, double thickness);
 
 }  // namespace tridem
