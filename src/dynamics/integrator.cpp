@@ -2,6 +2,7 @@
 // splitting for rotation (see integrator.hpp for the scheme and its references).
 #include "tridem/dynamics/integrator.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <cstdio>
@@ -209,6 +210,31 @@ double contact_period(double effective_mass, double stiffness) {
 double lever_effective_mass(double mass, double min_principal_inertia, double lever_arm) {
   assert(mass > 0.0 && min_principal_inertia > 0.0);
   return 1.0 / (1.0 / mass + lever_arm * lever_arm / min_principal_inertia);
+}
+
+double contact_effective_mass(double mass, const Vec3& principal_inertia,
+                              std::span<const Vec3> points) {
+  assert(mass > 0.0);
+  const Vec3 d{1.0 / principal_inertia.x, 1.0 / principal_inertia.y, 1.0 / principal_inertia.z};
+  double worst = 0.0;
+  for (const Vec3& p : points) {
+    const double r2 = norm2(p);
+    if (!(r2 > 0.0)) continue;
+    const Vec3 u = p / std::sqrt(r2);
+    // An orthonormal basis (e1, e2) of the plane normal to u: e1 from the axis u is least along.
+    const double ax = std::abs(u.x), ay = std::abs(u.y), az = std::abs(u.z);
+    const Vec3 axis =
+        ax <= ay && ax <= az ? Vec3{1, 0, 0} : (ay <= az ? Vec3{0, 1, 0} : Vec3{0, 0, 1});
+    const Vec3 e1 = normalized(cross(u, axis));
+    const Vec3 e2 = cross(u, e1);
+    // The 2 x 2 restriction [[a, b], [b, c]] of diag(d) and its largest eigenvalue.
+    const double a = d.x * e1.x * e1.x + d.y * e1.y * e1.y + d.z * e1.z * e1.z;
+    const double c = d.x * e2.x * e2.x + d.y * e2.y * e2.y + d.z * e2.z * e2.z;
+    const double b = d.x * e1.x * e2.x + d.y * e1.y * e2.y + d.z * e1.z * e2.z;
+    const double lambda = 0.5 * (a + c) + std::sqrt(0.25 * (a - c) * (a - c) + b * b);
+    worst = std::max(worst, r2 * lambda);
+  }
+  return 1.0 / (1.0 / mass + worst);
 }
 
 }  // namespace tridem

@@ -356,7 +356,7 @@ Result<BodyId> World::add_mesh(ShapeId shape, const BodyDesc& desc) {
 double World::Impl::compute_auto_dt() const {
   // SPEC §4. (1) A fraction of the shortest contact period π sqrt(m_eff / k): the stiffest pair
   // constants in use, and the lightest effective mass, with the lever term for meshes (a contact
-  // off the centre of mass sees 1/(1/m + l²/I_min), l the bounding radius), halved for
+  // off the centre of mass sees less than m: contact_effective_mass), halved for
   // particle–particle pairs (two equal bodies: m_eff = m/2). (2) No particle moves more than a
   // fraction of ε (of its radius when ε = 0) per step at the speed it could reach falling
   // through the scene's height, or its current speed if larger.
@@ -375,9 +375,12 @@ double World::Impl::compute_auto_dt() const {
     if (motions[i] != Motion::free) continue;
     ++free_count;
     const BodyInertia& m = inertias[i];
-    const double i_min = std::min({m.inertia.x, m.inertia.y, m.inertia.z});
+    // Spheres are pushed through their centre; meshes anywhere on their surface, whose worst case
+    // is at a vertex of its hull (contact_effective_mass).
     const double m_lever =
-        kinds[i] == BodyKind::sphere ? m.mass : lever_effective_mass(m.mass, i_min, radii[i]);
+        kinds[i] == BodyKind::sphere
+            ? m.mass
+            : contact_effective_mass(m.mass, m.inertia, shapes[body_shape[i]].principal.vertices);
     m_min = std::min(m_min, m_lever);
     r_min = std::min(r_min, radii[i]);
     v_max = std::max(v_max, norm(states[i].velocity) + norm(states[i].angular_velocity) * radii[i]);

@@ -7,6 +7,7 @@
 #include <cfloat>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "tridem/dynamics/integrator.hpp"
 #include "tridem/dynamics/rigid_body.hpp"
@@ -571,6 +572,44 @@ TEST(TimeStep, ContactPeriodAndLeverMassAgainstHandValues) {
   // m = 2 kg, I = 0.5 kg m², l = 1 m: 1/(0.5 + 2) = 0.4 kg. No lever: the mass itself.
   EXPECT_DOUBLE_EQ(lever_effective_mass(2.0, 0.5, 1.0), 0.4);
   EXPECT_EQ(lever_effective_mass(2.0, 0.5, 0.0), 2.0);
+}
+
+// contact_effective_mass against a brute-force oracle: the mobility (p × n)ᵀ I⁻¹ (p × n) over
+// 20000 random unit normals never exceeds the closed form's worst case (1e-12 relative: round-off
+// of a few operations) and comes within 1e-3 of it (the sampled normals' angular gap near the
+// maximum, where the mobility is quadratic in the angle). Plus the cube, whose isotropic inertia
+// makes it equal to lever_effective_mass with l = the half-diagonal.
+TEST(TimeStep, ContactEffectiveMassAgainstSampledNormals) {
+  Random rng(5);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Vec3 inertia{rng.uniform(0.1, 2.0), rng.uniform(0.1, 2.0), rng.uniform(0.1, 2.0)};
+    std::vector<Vec3> points;
+    for (int k = 0; k < 5; ++k)
+      points.push_back({rng.uniform(-1, 1), rng.uniform(-2, 2), rng.uniform(-0.5, 0.5)});
+    const double mass = rng.uniform(0.5, 3.0);
+    const double exact = 1.0 / contact_effective_mass(mass, inertia, points) - 1.0 / mass;
+    double sampled = 0.0;
+    for (int k = 0; k < 20000; ++k) {
+      const Vec3 n = normalized(Vec3{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)});
+      for (const Vec3& p : points) {
+        const Vec3 t = cross(p, n);
+        sampled = std::max(sampled,
+                           t.x * t.x / inertia.x + t.y * t.y / inertia.y + t.z * t.z / inertia.z);
+      }
+    }
+    EXPECT_LE(sampled, exact * (1 + 1e-12)) << trial;
+    EXPECT_GE(sampled, exact * (1 - 1e-3)) << trial;
+  }
+  const double a = 0.01, m = 0.7;
+  std::vector<Vec3> corners;
+  for (int i = 0; i < 8; ++i)
+    corners.push_back(Vec3{i & 1 ? a : -a, i & 2 ? a : -a, i & 4 ? a : -a} * 0.5);
+  const double ic = m * a * a / 6;
+  EXPECT_NEAR(contact_effective_mass(m, {ic, ic, ic}, corners),
+              lever_effective_mass(m, ic, std::sqrt(3.0) * 0.5 * a), 1e-15);
+  // A rod along x (I_x small): touched at its tip it turns about y or z, not about x.
+  const std::vector<Vec3> tip{{1.0, 0.0, 0.0}};
+  EXPECT_NEAR(contact_effective_mass(1.0, {1e-3, 0.5, 0.25}, tip), 1.0 / (1.0 + 1.0 / 0.25), 1e-15);
 }
 
 }  // namespace

@@ -41,6 +41,8 @@
 // formulas), the sphere path one.
 #pragma once
 
+#include <span>
+
 #include "tridem/dynamics/rigid_body.hpp"
 #include "tridem/math/vec3.hpp"
 
@@ -77,5 +79,16 @@ double contact_period(double effective_mass, double stiffness);
 // for an elongated granulate touched at its tip it can be much smaller than m, hence the shorter
 // contact period SPEC §4 asks to take into account.
 double lever_effective_mass(double mass, double min_principal_inertia, double lever_arm);
+
+// The same bound, exact for a body that can only be touched at the given points (body frame,
+// principal axes, relative to the centre of mass; for a convex mesh its vertices suffice, since
+// the worst case over the hull is convex in the point): the smallest mass a contact spring can see,
+//   1 / (1/m + max over points p and unit normals n of (p × n)ᵀ I⁻¹ (p × n)),
+// where for each p the inner maximum is |p|² times the largest eigenvalue of I⁻¹ restricted to the
+// plane normal to p. An elongated granulate touched at its tip turns about one of its two large
+// moments, not about its long axis, so this is much larger than lever_effective_mass with
+// l = the bounding radius and I_min.
+double contact_effective_mass(double mass, const Vec3& principal_inertia,
+                              std::span<const Vec3> points);
 
 }  // namespace tridem
