@@ -534,57 +534,50 @@ Result<void> write_vtp_mesh(const std::filesystem::path& path, std::span<const V
   return write_file_atomic(path, mesh_vtp(set, encoding, nullptr, false));
 }
 
-// --- TraceWriter ----------------------------------------------------------------------------
+// --- CsvSeriesWriter and TraceWriter ------------------------------------------------------
 
 using io_detail::write_all;
 
-TraceWriter::TraceWriter(std::filesystem::path path) : path_(std::move(path)) {}
+CsvSeriesWriter::CsvSeriesWriter(std::filesystem::path path, std::string header)
+    : path_(std::move(path)), header_(std::move(header)) {}
 
-TraceWriter::~TraceWriter() {
+CsvSeriesWriter::~CsvSeriesWriter() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-TraceWriter::TraceWriter(TraceWriter&& other) noexcept
-    : path_(std::move(other.path_)), fd_(std::exchange(other.fd_, -1)) {}
+CsvSeriesWriter::CsvSeriesWriter(CsvSeriesWriter&& other) noexcept
+    : path_(std::move(other.path_)),
+      header_(std::move(other.header_)),
+      fd_(std::exchange(other.fd_, -1)) {}
 
-TraceWriter& TraceWriter::operator=(TraceWriter&& other) noexcept {
+CsvSeriesWriter& CsvSeriesWriter::operator=(CsvSeriesWriter&& other) noexcept {
   if (this != &other) {
     if (fd_ >= 0) ::close(fd_);
     path_ = std::move(other.path_);
+    header_ = std::move(other.header_);
     fd_ = std::exchange(other.fd_, -1);
   }
   return *this;
 }
 
-Result<void> TraceWriter::open_append() {
+Result<void> CsvSeriesWriter::open_append() {
   if (fd_ >= 0) ::close(fd_);
   fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (fd_ < 0) return Error{path_.string() + ": cannot open for appending: " + reason(errno)};
   return {};
 }
 
-Result<void> TraceWriter::write(double time, std::span<const TraceRow> rows) {
+Result<void> CsvSeriesWriter::write_rows(std::span<const double> values, std::size_t columns) {
   std::string out;
   if (fd_ < 0) {
     fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0666);
     if (fd_ < 0) return Error{path_.string() + ": cannot create: " + reason(errno)};
-    out = std::string(header) + "\n";
+    out = header_ + "\n";
   }
-  out.reserve(out.size() + rows.size() * 15 * 24);
-  for (const TraceRow& r : rows) {
-    put_g17(out, time);
-    out += ',';
-    put_int(out, r.body);
-    const double values[13] = {r.position.x,         r.position.y,         r.position.z,
-                               r.velocity.x,         r.velocity.y,         r.velocity.z,
-                               r.angular_velocity.x, r.angular_velocity.y, r.angular_velocity.z,
-                               r.orientation.w,      r.orientation.x,      r.orientation.y,
-                               r.orientation.z};
-    for (const double v : values) {
-      out += ',';
-      put_g17(out, v);
-    }
-    out += '\n';
+  out.reserve(out.size() + values.size() * 24);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    put_g17(out, values[i]);
+    out += (i + 1) % columns == 0 ? '\n' : ',';
   }
   // One write(2) of whole lines, no stdio buffer: what was handed over survives a killed process.
   int err = 0;
@@ -592,37 +585,61 @@ Result<void> TraceWriter::write(double time, std::span<const TraceRow> rows) {
   return {};
 }
 
-Result<void> TraceWriter::truncate_after(double time) {
+Result<void> CsvSeriesWriter::truncate_after(double time) {
   std::error_code ec;
   if (!std::filesystem::exists(path_, ec)) {
-    if (auto ok = write_file_atomic(path_, std::string(header) + "\n"); !ok) return ok;
+    if (auto ok = write_file_atomic(path_, header_ + "\n"); !ok) return ok;
     return open_append();
   }
   auto bytes = read_whole_file(path_);
   if (!bytes) return bytes.error();
   const std::string& text = *bytes;
-  const std::string_view head(header);
-  if (text.compare(0, head.size() + 1, std::string(head) + "\n") != 0)
-    return Error{path_.string() + ": not a trace file (its first line is not '" +
-                 std::string(head) + "'); left as it is"};
-  std::string kept(text, 0, head.size() + 1);
+  if (text.compare(0, header_.size() + 1, header_ + "\n") != 0)
+    return Error{path_.string() + ": not a series this run writes (its first line is not '" +
+                 header_ + "'); left as it is"};
+  std::string kept(text, 0, header_.size() + 1);
   std::size_t line_no = 1;
-  for (std::size_t pos = head.size() + 1; pos < text.size();) {
+  for (std::size_t pos = header_.size() + 1; pos < text.size();) {
     const std::size_t end = text.find('\n', pos);
     if (end == std::string::npos) break;  // a partial last line: the run was killed mid-write
     ++line_no;
     const std::string_view line(text.data() + pos, end - pos);
     const std::size_t comma = line.find(',');
     double t = 0.0;
-    if (comma == std::string_view::npos || !parse_double(line.substr(0, comma), t))
+    if (!parse_double(line.substr(0, comma), t))
       return Error{path_.string() + ":" + std::to_string(line_no) +
-                   ": not a trace row (no time in the first field); left as it is"};
+                   ": not a row of the series (no time in the first field); left as it is"};
     if (t <= time) kept.append(text, pos, end + 1 - pos);
     pos = end + 1;
   }
   if (fd_ >= 0) ::close(fd_), fd_ = -1;
   if (auto ok = write_file_atomic(path_, kept); !ok) return ok;
   return open_append();
+}
+
+TraceWriter::TraceWriter(std::filesystem::path path) : csv_(std::move(path), header) {}
+
+Result<void> TraceWriter::write(double time, std::span<const TraceRow> rows) {
+  values_.clear();
+  for (const TraceRow& r : rows) {
+    const double row[15] = {time,
+                            static_cast<double>(r.body),
+                            r.position.x,
+                            r.position.y,
+                            r.position.z,
+                            r.velocity.x,
+                            r.velocity.y,
+                            r.velocity.z,
+                            r.angular_velocity.x,
+                            r.angular_velocity.y,
+                            r.angular_velocity.z,
+                            r.orientation.w,
+                            r.orientation.x,
+                            r.orientation.y,
+                            r.orientation.z};
+    values_.insert(values_.end(), row, row + 15);
+  }
+  return csv_.write_rows(values_, 15);
 }
 
 }  // namespace tridem

@@ -22,6 +22,8 @@
 #include <cstdint>
 #include <filesystem>
 #include <span>
+#include <string>
+#include <vector>
 
 #include "tridem/core/result.hpp"
 #include "tridem/math/quat.hpp"
@@ -37,26 +39,26 @@ struct TraceRow {
   Quat orientation;
 };
 
-class TraceWriter {
+// A CSV time series with a fixed header, appended row by row with the promises above; the first
+// column of every row is the time. TraceWriter and the hopper run's discharge series use it.
+class CsvSeriesWriter {
  public:
-  static constexpr const char* header = "time,body,x,y,z,vx,vy,vz,wx,wy,wz,qw,qx,qy,qz";
-
-  // Nothing is touched until the first write() or truncate_after().
-  explicit TraceWriter(std::filesystem::path path);
-  ~TraceWriter();
-  TraceWriter(TraceWriter&& other) noexcept;
-  TraceWriter& operator=(TraceWriter&& other) noexcept;
-  TraceWriter(const TraceWriter&) = delete;
-  TraceWriter& operator=(const TraceWriter&) = delete;
+  // Nothing is touched until the first write_rows() or truncate_after().
+  CsvSeriesWriter(std::filesystem::path path, std::string header);
+  ~CsvSeriesWriter();
+  CsvSeriesWriter(CsvSeriesWriter&& other) noexcept;
+  CsvSeriesWriter& operator=(CsvSeriesWriter&& other) noexcept;
+  CsvSeriesWriter(const CsvSeriesWriter&) = delete;
+  CsvSeriesWriter& operator=(const CsvSeriesWriter&) = delete;
 
   // The first call (without truncate_after) creates the file, replacing any old one, and writes
-  // the header. Each call appends one row per element of `rows` and hands them to the kernel
-  // before it returns. Errors name the path.
-  Result<void> write(double time, std::span<const TraceRow> rows);
+  // the header. Appends values.size() / columns rows ("%.17g", locale-independent) and hands them
+  // to the kernel before it returns. Errors name the path.
+  Result<void> write_rows(std::span<const double> values, std::size_t columns);
 
   // Keeps the header and the rows with time <= `time` (the file is rewritten atomically), then
   // opens it for appending. A missing file is started afresh. Errors: a file whose first line is
-  // not the header above (the writer will not clobber someone else's file), an unwritable path.
+  // not the header (the writer will not clobber someone else's file), an unwritable path.
   Result<void> truncate_after(double time);
 
   const std::filesystem::path& path() const { return path_; }
@@ -65,7 +67,30 @@ class TraceWriter {
   Result<void> open_append();
 
   std::filesystem::path path_;
+  std::string header_;
   int fd_ = -1;
+};
+
+class TraceWriter {
+ public:
+  static constexpr const char* header = "time,body,x,y,z,vx,vy,vz,wx,wy,wz,qw,qx,qy,qz";
+
+  // Nothing is touched until the first write() or truncate_after().
+  explicit TraceWriter(std::filesystem::path path);
+
+  // The first call (without truncate_after) creates the file, replacing any old one, and writes
+  // the header. Each call appends one row per element of `rows` and hands them to the kernel
+  // before it returns. Errors name the path.
+  Result<void> write(double time, std::span<const TraceRow> rows);
+
+  // See CsvSeriesWriter::truncate_after.
+  Result<void> truncate_after(double time) { return csv_.truncate_after(time); }
+
+  const std::filesystem::path& path() const { return csv_.path(); }
+
+ private:
+  CsvSeriesWriter csv_;
+  std::vector<double> values_;
 };
 
 }  // namespace tridem
