@@ -102,7 +102,8 @@ tridem_set_warnings(tridem_output)
 find_package(tomlplusplus CONFIG REQUIRED)
 add_library(tridem_scene STATIC
   src/scene/scenario.cpp
-  src/scene/build_world.cpp)
+  src/scene/build_world.cpp
+  src/scene/hopper_metrics.cpp)
 target_link_libraries(tridem_scene PUBLIC tridem_world PRIVATE tridem_io
                                    tomlplusplus::tomlplusplus fmt::fmt)
 tridem_set_warnings(tridem_scene)

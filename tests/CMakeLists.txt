@@ -34,6 +34,7 @@ tridem_add_test(vtk_writer_test output/vtk_writer_test.cpp)
 tridem_add_test(png_renderer_test output/png_renderer_test.cpp)
 tridem_add_test(scenario_test scene/scenario_test.cpp)
 tridem_add_test(build_world_test scene/build_world_test.cpp)
+tridem_add_test(hopper_test scene/hopper_test.cpp)
 # The VTK files read back by a real reader (python3-vtk, from Debian).
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 add_test(NAME output.vtk_read_back

@@ -18,6 +18,7 @@
 #include <limits>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <span>
 #include <sstream>
 #include <utility>
@@ -95,6 +96,8 @@ SourceLocation to_location(const toml::source_region& r) {
 }
 
 std::string at(const Context& c, const toml::source_region& r) {
+  // A value given on the command line (apply_override) carries its own origin.
+  if (r.path && *r.path != c.file) return *r.path;
   return fmt::format("{}:{}:{}", c.file, r.begin.line, r.begin.column);
 }
 
@@ -471,7 +474,7 @@ constexpr std::array<std::string_view, 25> kBodyKeys = {"name",
                                                         "width",
                                                         "depth",
                                                         "thickness"};
-constexpr std::array<std::string_view, 21> kLatticeKeys = {"name",
+constexpr std::array<std::string_view, 24> kLatticeKeys = {"name",
                                                            "count",
                                                            "origin",
                                                            "center",
@@ -491,8 +494,11 @@ constexpr std::array<std::string_view, 21> kLatticeKeys = {"name",
                                                            "trace",
                                                            "velocity",
                                                            "angular_velocity",
-                                                           "random_orientation"};
-constexpr std::array<std::string_view, 19> kPackingKeys = {"name",
+                                                           "random_orientation",
+                                                           "mass_per_particle",
+                                                           "upright",
+                                                           "bottom_center"};
+constexpr std::array<std::string_view, 20> kPackingKeys = {"name",
                                                            "count",
                                                            "box",
                                                            "shape",
@@ -510,7 +516,8 @@ constexpr std::array<std::string_view, 19> kPackingKeys = {"name",
                                                            "velocity",
                                                            "angular_velocity",
                                                            "random_orientation",
-                                                           "max_attempts"};
+                                                           "max_attempts",
+                                                           "mass_per_particle"};
 constexpr std::array<std::string_view, 11> kListKeys = {"name",
                                                         "file",
                                                         "shape",
@@ -522,8 +529,8 @@ constexpr std::array<std::string_view, 11> kListKeys = {"name",
                                                         "velocity",
                                                         "angular_velocity",
                                                         "random_orientation"};
-constexpr std::array<std::string_view, 6> kOutputKeys = {
-    "dir", "vtk_every", "trace_every", "checkpoint_every", "png", "png_every"};
+constexpr std::array<std::string_view, 7> kOutputKeys = {
+    "dir", "vtk_every", "trace_every", "checkpoint_every", "png", "png_every", "hopper_every"};
 
 constexpr std::array<std::string_view, 7> kBodyShapes = {
     "sphere", "box", "icosphere", "granulate", "mesh", "hopper", "plate"};
@@ -630,6 +637,7 @@ void read_output(Reader& root, Scenario& s, const Context& ctx) {
   s.output.checkpoint_every = r.number_or("checkpoint_every", 0.0, Range::nonnegative);
   s.output.png = r.opt_bool("png").value_or(true);
   s.output.png_every = r.number_or("png_every", 0.0, Range::nonnegative);
+  if (auto h = r.opt_number("hopper_every", Range::nonnegative)) s.output.hopper_every = *h;
   r.finish("here");
 }
 
@@ -926,7 +934,8 @@ struct ParticleSpec {
   int triangles = 20, subdivisions = 2, divisions = 1;
   bool nonuniform = false;
   double size_ratio = 2.0;
-  std::optional<double> total_mass;  // kg
+  std::optional<double> total_mass;         // kg
+  std::optional<double> mass_per_particle;  // kg: total_mass = count × this
   bool random_orientation = false;
   std::uint32_t material = 0;
   Vec3 velocity{0, 0, 0}, angular_velocity{0, 0, 0};
@@ -965,13 +974,21 @@ ParticleSpec read_particle_spec(Reader& r, const Scenario& s, Vocabulary shapes,
         r.fail("size_ratio", fmt::format("must be >= 1, got {}", p.size_ratio));
     }
     p.total_mass = r.opt_number("total_mass", Range::positive);
+    p.mass_per_particle = r.opt_number("mass_per_particle", Range::positive);
+    if (p.total_mass && p.mass_per_particle)
+      r.fail("mass_per_particle",
+             "give total_mass or mass_per_particle, not both (total_mass = count x "
+             "mass_per_particle)");
+    const char* mass_key = p.total_mass ? "total_mass" : "mass_per_particle";
+    const bool mass_given = p.total_mass || p.mass_per_particle;
     if (sphere_like(p.kind)) {
-      if (!p.nonuniform && p.radius && p.total_mass)
-        r.fail("total_mass",
-               "give radius or total_mass, not both: with uniform sizes total_mass sets the radius "
-               "from the count and the density");
-      if (!p.radius && !p.total_mass)
-        r.missing("radius", "the particle radius in m, or total_mass in kg");
+      if (!p.nonuniform && p.radius && mass_given)
+        r.fail(mass_key,
+               fmt::format("give radius or {}, not both: with uniform sizes {} sets the radius "
+                           "from the density",
+                           mass_key, mass_key));
+      if (!p.radius && !mass_given)
+        r.missing("radius", "the particle radius in m, or total_mass or mass_per_particle in kg");
     }
   }
   p.random_orientation = r.opt_bool("random_orientation").value_or(false);
@@ -991,19 +1008,22 @@ std::string spec_context(const ParticleSpec& p) {
 
 // Linear size factors of n particles relative to the reference size: uniform sizes give 1,
 // non-uniform ones a factor uniform in [1, size_ratio] (radii uniform in [r, 2r] by default);
-// with total_mass, all are then multiplied by c so that Σ ρ V_ref (c s_i)³ = total_mass.
+// with total_mass (or mass_per_particle × n), all are then multiplied by c so that
+// Σ ρ V_ref (c s_i)³ = total_mass.
 std::vector<double> size_factors(const ParticleSpec& p, std::size_t n, double density) {
   std::vector<double> f(n, 1.0);
   if (p.nonuniform) {
     Random rng(derive_seed(p.seed, Stream::sizes));
     for (double& x : f) x = rng.uniform(1.0, p.size_ratio);
   }
-  if (p.total_mass) {
+  std::optional<double> total = p.total_mass;
+  if (p.mass_per_particle) total = *p.mass_per_particle * static_cast<double>(n);
+  if (total) {
     const double v_ref = sphere_like(p.kind) ? sphere_volume(p.radius.value_or(1.0))
                                              : p.size.x * p.size.y * p.size.z;
     double sum = 0.0;
     for (double x : f) sum += x * x * x;
-    const double c = std::cbrt(*p.total_mass / (density * v_ref * sum));
+    const double c = std::cbrt(*total / (density * v_ref * sum));
     for (double& x : f) x *= c;
   }
   return f;
@@ -1115,22 +1135,48 @@ std::uint64_t generator_seed(const Context& ctx, std::uint64_t kind, std::size_t
 
 // ---- [[lattice]] ----------------------------------------------------------------------------
 
-// spacing = "compact": the smallest cubic pitch at which no two particles of the lattice come
-// closer than `gap` with their real geometry (as posed, before jitter), found by bisection
-// between a quarter of the bounding-sphere pitch and that pitch (which always works). For the
-// convex generator shapes "too close" is monotone in the pitch along every lattice direction
-// (the set of offsets at which two convex bodies meet is convex and contains 0), so bisection
-// is exact up to its tolerance, 1e-4 of the pitch. Useful for granulates, whose worst bounding
-// radius over many particles is far above the typical one.
-double compact_pitch(const Scenario& s, const std::vector<Particle>& particles,
-                     const std::vector<Quat>& turns, const std::int64_t count[3], double hi,
-                     double gap) {
+// The extent of a particle as posed (turned by `turn`) about its position: its box.
+Aabb posed_box(const Scenario& s, const Particle& q, const Quat& turn) {
+  if (q.kind == ShapeKind::sphere) {
+    const Vec3 r{q.radius, q.radius, q.radius};
+    return {-1.0 * r, r};
+  }
+  Aabb box{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
+  for (const Vec3& v : s.shapes[q.shape].mesh.vertices) {
+    const Vec3 w = rotate(turn, v);
+    for (int a = 0; a < 3; ++a) {
+      box.min[a] = std::min(box.min[a], w[a]);
+      box.max[a] = std::max(box.max[a], w[a]);
+    }
+  }
+  return box;
+}
+
+// spacing = "compact": the smallest pitch s·(E + gap) at which no two particles of the lattice
+// come closer than `gap` with their real geometry (as posed, before jitter), E the extent per
+// axis of the union of the particles' boxes about their positions. At s = 1 the boxes stay gap
+// apart along every axis, so that always works; s is found by bisection in [1/4, 1]. For the
+// convex generator shapes "too close" is monotone in s along every lattice direction (the set of
+// offsets at which two convex bodies meet is convex and contains 0), so bisection is exact up to
+// its tolerance, 1e-4. Useful for granulates, whose worst bounding radius over many particles is
+// far above the typical one, and for upright ones, which are longer than wide.
+Vec3 compact_pitch(const Scenario& s, const std::vector<Particle>& particles,
+                   const std::vector<Quat>& turns, const std::int64_t count[3], double gap) {
   double r_max = 0.0;
-  for (const Particle& q : particles) r_max = std::max(r_max, q.bounding_radius);
+  Aabb all{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
+  for (std::size_t n = 0; n < particles.size(); ++n) {
+    r_max = std::max(r_max, particles[n].bounding_radius);
+    const Aabb b = posed_box(s, particles[n], turns[n]);
+    for (int a = 0; a < 3; ++a) {
+      all.min[a] = std::min(all.min[a], b.min[a]);
+      all.max[a] = std::max(all.max[a], b.max[a]);
+    }
+  }
+  const Vec3 full = (all.max - all.min) + Vec3{gap, gap, gap};
   auto index = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
     return static_cast<std::size_t>((k * count[1] + j) * count[0] + i);
   };
-  auto fits = [&](double pitch) {
+  auto fits = [&](const Vec3& pitch) {
     std::vector<scene_detail::PosedBody> posed(particles.size());
     for (std::int64_t k = 0; k < count[2]; ++k)
       for (std::int64_t j = 0; j < count[1]; ++j)
@@ -1141,19 +1187,21 @@ double compact_pitch(const Scenario& s, const std::vector<Particle>& particles,
           b.radius = particles[n].radius;
           b.shape = particles[n].shape;
           b.orientation = turns[n];
-          b.position =
-              Vec3{static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)} * pitch;
+          b.position = Vec3{static_cast<double>(i) * pitch.x, static_cast<double>(j) * pitch.y,
+                            static_cast<double>(k) * pitch.z};
           posed[n] = scene_detail::pose_body(s, b);
         }
     // Neighbours up to m cells away can touch when the pitch is below the bounding diameter.
-    const auto m = static_cast<std::int64_t>(std::ceil((2.0 * r_max + gap) / pitch));
+    std::int64_t m[3];
+    for (int a = 0; a < 3; ++a)
+      m[a] = static_cast<std::int64_t>(std::ceil((2.0 * r_max + gap) / pitch[a]));
     for (std::int64_t k = 0; k < count[2]; ++k)
       for (std::int64_t j = 0; j < count[1]; ++j)
         for (std::int64_t i = 0; i < count[0]; ++i) {
           const std::size_t a = index(i, j, k);
-          for (std::int64_t dk = 0; dk <= m; ++dk)
-            for (std::int64_t dj = -m; dj <= m; ++dj)
-              for (std::int64_t di = -m; di <= m; ++di) {
+          for (std::int64_t dk = 0; dk <= m[2]; ++dk)
+            for (std::int64_t dj = -m[1]; dj <= m[1]; ++dj)
+              for (std::int64_t di = -m[0]; di <= m[0]; ++di) {
                 // Half of the neighbourhood: each pair once.
                 if (dk == 0 && (dj < 0 || (dj == 0 && di <= 0))) continue;
                 const std::int64_t i2 = i + di, j2 = j + dj, k2 = k + dk;
@@ -1168,13 +1216,32 @@ double compact_pitch(const Scenario& s, const std::vector<Particle>& particles,
         }
     return true;
   };
-  double lo = 0.25 * hi;
-  if (fits(lo)) return lo;
-  while (hi - lo > 1e-4 * hi) {
+  double lo = 0.25, hi = 1.0;
+  if (fits(lo * full)) return lo * full;
+  while (hi - lo > 1e-4) {
     const double mid = 0.5 * (lo + hi);
-    (fits(mid) ? hi : lo) = mid;
+    (fits(mid * full) ? hi : lo) = mid;
   }
-  return hi;
+  return hi * full;
+}
+
+// The rotation that turns a mesh particle's longest extent (its two vertices farthest apart,
+// the first such pair in vertex order) onto +z: `upright = true`.
+Quat upright_turn(const Scenario& s, const Particle& q) {
+  if (q.kind == ShapeKind::sphere) return Quat{};
+  const std::vector<Vec3>& v = s.shapes[q.shape].mesh.vertices;
+  double best = -1.0;
+  Vec3 d{0, 0, 1};
+  for (std::size_t i = 0; i < v.size(); ++i)
+    for (std::size_t j = i + 1; j < v.size(); ++j)
+      if (norm2(v[j] - v[i]) > best) best = norm2(v[j] - v[i]), d = v[j] - v[i];
+  d = normalized(d);
+  if (d.z < 0) d = -1.0 * d;
+  // Shortest arc from d to z: axis d × z, angle acos(d·z).
+  const Vec3 axis = cross(d, Vec3{0, 0, 1});
+  const double sin_angle = norm(axis);
+  if (!(sin_angle > 1e-12)) return Quat{};
+  return Quat::from_axis_angle(axis / sin_angle, std::atan2(sin_angle, d.z));
 }
 
 void read_lattices(Reader& root, Scenario& s, const Context& ctx, Names& names) {
@@ -1196,12 +1263,14 @@ void read_lattices(Reader& root, Scenario& s, const Context& ctx, Names& names) 
                          static_cast<double>(count[2]);
     if (total > static_cast<double>(kMaxParticles))
       r.fail("count", fmt::format("at most {} particles, got {}", kMaxParticles, total));
-    const bool has_center = r.has("center"), has_origin = r.has("origin");
-    if (has_center == has_origin)
-      r.fail(has_center ? "origin" : "count",
-             "give exactly one of center (the lattice's centre) and origin (the centre of "
-             "particle [0, 0, 0])");
-    const Vec3 anchor = *r.opt_vec3(has_center ? "center" : "origin");
+    const bool has_bottom = r.has("bottom_center");
+    const bool has_center = r.has("center") || has_bottom, has_origin = r.has("origin");
+    if (has_center == has_origin || (has_bottom && r.has("center")))
+      r.fail(has_origin ? "origin" : (has_bottom ? "bottom_center" : "count"),
+             "give exactly one of center (the lattice's centre), bottom_center (the centre of "
+             "its lowest layer) and origin (the centre of particle [0, 0, 0])");
+    const Vec3 anchor =
+        *r.opt_vec3(has_bottom ? "bottom_center" : (has_center ? "center" : "origin"));
     std::optional<Vec3> spacing;
     bool compact = false;
     if (const toml::node* sn = r.get("spacing")) {
@@ -1219,8 +1288,11 @@ void read_lattices(Reader& root, Scenario& s, const Context& ctx, Names& names) 
       }
     }
     const double jitter = r.number_or("jitter", 0.0, Range::nonnegative);
+    const bool upright = r.opt_bool("upright").value_or(false);
     const ParticleSpec p =
         read_particle_spec(r, s, kParticleShapes, generator_seed(ctx, 1, li), true);
+    if (upright && p.random_orientation)
+      r.fail("upright", "give upright or random_orientation, not both");
     r.finish(spec_context(p));
 
     const auto n = static_cast<std::size_t>(count[0] * count[1] * count[2]);
@@ -1242,11 +1314,11 @@ void read_lattices(Reader& root, Scenario& s, const Context& ctx, Names& names) 
     std::vector<Quat> turns(n);
     if (p.random_orientation && p.kind != ShapeKind::sphere)
       for (Quat& q : turns) q = random_rotation(turn_rng);
-    if (compact) {
-      const double c = compact_pitch(s, particles, turns, count, auto_pitch,
-                                     ctx.contact_range + 2.0 * std::sqrt(3.0) * jitter);
-      pitch = {c, c, c};
-    }
+    if (upright)
+      for (std::size_t i = 0; i < n; ++i) turns[i] = upright_turn(s, particles[i]);
+    if (compact)
+      pitch = compact_pitch(s, particles, turns, count,
+                            ctx.contact_range + 2.0 * std::sqrt(3.0) * jitter);
     Random jitter_rng(derive_seed(p.seed, Stream::jitter));
     ScenarioGroup g = begin_group(s, "lattice", gname, origin, r, p.kind);
     g.pitch = pitch;
@@ -1261,9 +1333,10 @@ void read_lattices(Reader& root, Scenario& s, const Context& ctx, Names& names) 
           const std::int64_t ijk[3] = {i, j, k};
           Vec3 pos;
           for (int a = 0; a < 3; ++a) {
+            const bool centred = has_center && !(has_bottom && a == 2);
             const double u =
-                has_center ? static_cast<double>(ijk[a]) - 0.5 * static_cast<double>(count[a] - 1)
-                           : static_cast<double>(ijk[a]);
+                centred ? static_cast<double>(ijk[a]) - 0.5 * static_cast<double>(count[a] - 1)
+                        : static_cast<double>(ijk[a]);
             pos[a] = anchor[a] + u * pitch[a];
           }
           if (jitter > 0.0)
@@ -1463,10 +1536,115 @@ void read_lists(Reader& root, Scenario& s, const Context& ctx, Names& names) {
   }
 }
 
+// ---- --set KEY=VALUE --------------------------------------------------------------------------
+
+// One segment of an override's key: a name and, for arrays, an index ("lattice[0]").
+struct KeySegment {
+  std::string name;
+  std::optional<std::size_t> index;
+};
+
+bool bare_word(std::string_view v) {
+  if (v.empty()) return false;
+  for (const char c : v)
+    if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+          c == '-'))
+      return false;
+  return !(v[0] >= '0' && v[0] <= '9') && v != "true" && v != "false" && v != "inf" && v != "nan";
+}
+
+// Sets one key of the parsed file from "KEY=VALUE" (ScenarioOverride): KEY is a dotted path with
+// indices for arrays ("lattice[0].count", "simulation.end_time", "lattice[0].count[2]"); an array
+// of tables with one table may be named without its index ("lattice.count"). VALUE is a TOML
+// value; a bare word (letters, digits, _ and -) is taken as a string. Missing tables on the way
+// are created. The value remembers where it came from, so that any later error names the --set.
+void apply_override(toml::table& root, const std::string& file, const std::string& arg) {
+  const std::string origin = fmt::format("{}: --set {}", file, arg);
+  auto fail = [&](const std::string& why) { throw InputError{fmt::format("{}: {}", origin, why)}; };
+  const std::size_t eq = arg.find('=');
+  if (eq == std::string::npos || eq == 0)
+    fail("must read KEY=VALUE, e.g. lattice[0].count=[30,30,12]");
+  const std::string key_text = arg.substr(0, eq), value_text = arg.substr(eq + 1);
+
+  std::vector<KeySegment> path;
+  for (std::size_t pos = 0; pos <= key_text.size();) {
+    std::size_t end = key_text.find('.', pos);
+    if (end == std::string::npos) end = key_text.size();
+    std::string seg = key_text.substr(pos, end - pos);
+    KeySegment k;
+    if (const std::size_t br = seg.find('['); br != std::string::npos) {
+      std::size_t idx = 0;
+      const char* first = seg.data() + br + 1;
+      const char* last = seg.data() + seg.size() - 1;
+      const auto [ptr, ec] = std::from_chars(first, last, idx);
+      if (seg.back() != ']' || ec != std::errc{} || ptr != last)
+        fail(fmt::format("'{}' is not a name or name[index]", seg));
+      k.index = idx;
+      seg.resize(br);
+    }
+    if (seg.empty()) fail(fmt::format("the key '{}' has an empty part", key_text));
+    k.name = seg;
+    path.push_back(std::move(k));
+    pos = end + 1;
+  }
+
+  toml::parse_result parsed = [&] {
+    try {
+      return toml::parse("value = " + value_text, std::string_view(origin));
+    } catch (const toml::parse_error&) {
+      if (!bare_word(value_text))
+        fail(fmt::format("'{}' is not a TOML value (strings need quotes unless they are one word)",
+                         value_text));
+      return toml::parse("value = \"" + value_text + "\"", std::string_view(origin));
+    }
+  }();
+  toml::node* value = parsed.get("value");
+
+  toml::table* table = &root;
+  std::string shown;
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    const KeySegment& k = path[i];
+    shown += (shown.empty() ? "" : ".") + k.name;
+    const bool last = i + 1 == path.size();
+    toml::node* n = table->get(k.name);
+    if (last && !k.index) {
+      table->insert_or_assign(toml::key(k.name, value->source()), std::move(*value));
+      return;
+    }
+    if (!n) {
+      if (k.index) fail(fmt::format("the file has no '{}' to index", shown));
+      table = table->insert_or_assign(k.name, toml::table{}).first->second.as_table();
+      continue;
+    }
+    if (toml::array* a = n->as_array()) {
+      if (!k.index && a->size() != 1)
+        fail(fmt::format("'{}' has {} entries: say which, e.g. {}[0]", shown, a->size(), k.name));
+      const std::size_t idx = k.index.value_or(0);
+      if (idx >= a->size())
+        fail(fmt::format("'{}' has {} entries, there is no [{}]", shown, a->size(), idx));
+      shown += fmt::format("[{}]", idx);
+      if (last) {
+        a->replace(a->begin() + static_cast<std::ptrdiff_t>(idx), std::move(*value));
+        return;
+      }
+      toml::table* t = (*a)[idx].as_table();
+      if (!t) fail(fmt::format("'{}' is not a table", shown));
+      table = t;
+      continue;
+    }
+    if (k.index) fail(fmt::format("'{}' is not an array", shown));
+    toml::table* t = n->as_table();
+    if (!t) fail(fmt::format("'{}' is a value, not a table", shown));
+    table = t;
+  }
+}
+
 Result<Scenario> parse(std::string_view text, const std::string& name,
-                       const std::filesystem::path& base_dir) {
+                       const std::filesystem::path& base_dir,
+                       std::span<const std::string> overrides) {
   try {
-    const toml::table root = toml::parse(text, std::string_view(name));
+    toml::table root = toml::parse(text, std::string_view(name));
+    for (const std::string& o : overrides) apply_override(root, name, o);
     Context ctx{name, base_dir};
     Scenario s;
     s.name = name;
@@ -1483,6 +1661,7 @@ Result<Scenario> parse(std::string_view text, const std::string& name,
     read_packings(r, s, ctx, names);
     read_lists(r, s, ctx, names);
     r.finish("at the top level");
+    if (s.output.hopper_every < 0) s.output.hopper_every = s.hopper ? kDefaultHopperEvery : 0.0;
     if (auto ok = check_overlaps(s); !ok) return ok.error();
     return s;
   } catch (const toml::parse_error& e) {
@@ -1495,17 +1674,19 @@ Result<Scenario> parse(std::string_view text, const std::string& name,
 
 }  // namespace
 
-Result<Scenario> parse_scenario(std::string_view toml, std::string_view name) {
+Result<Scenario> parse_scenario(std::string_view toml, std::string_view name,
+                                std::span<const std::string> overrides) {
   const std::string n(name);
-  return parse(toml, n, std::filesystem::path(n).parent_path());
+  return parse(toml, n, std::filesystem::path(n).parent_path(), overrides);
 }
 
-Result<Scenario> load_scenario(const std::filesystem::path& path) {
+Result<Scenario> load_scenario(const std::filesystem::path& path,
+                               std::span<const std::string> overrides) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{fmt::format("{}: cannot open the scenario file", path.string())};
   std::ostringstream text;
   text << in.rdbuf();
-  return parse(text.str(), path.string(), path.parent_path());
+  return parse(text.str(), path.string(), path.parent_path(), overrides);
 }
 
 }  // namespace tridem

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include "tridem/geometry/closest_points.hpp"
 #include "tridem/geometry/mass_properties.hpp"
@@ -637,6 +638,128 @@ TEST(Lattice, SameSeedSameScenarioOtherSeedOtherShapes) {
 }
 
 // ---- particle lists ---------------------------------------------------------------------------
+
+TEST(Lattice, MassPerParticleKeepsTheSizeWhenTheCountChanges) {
+  // SPEC §6: a run with fewer particles keeps the particle size (total mass = N m). 0.5 g of
+  // wood: r = cbrt(3 m / (4 π ρ)), to round-off of cbrt (1e-15 relative).
+  const double r = std::cbrt(3.0 * 0.0005 / (4.0 * kPi * 700.0));
+  for (const char* count : {"[2, 2, 2]", "[5, 4, 3]"}) {
+    const Scenario s =
+        ok(std::string("[[material]]\nname = \"wood\"\ndensity = 700.0\n[[lattice]]\ncount = ") +
+           count + "\ncenter = [0, 0, 0]\nmass_per_particle = 0.0005\n");
+    EXPECT_NEAR(s.bodies[0].radius, r, 1e-15 * r) << count;
+    EXPECT_NEAR(s.particle_mass(), 0.0005 * static_cast<double>(s.bodies.size()), 1e-15) << count;
+  }
+  // Non-uniform: the mean mass is kept, whatever the count (Σ ρ V = N m to round-off).
+  for (const char* count : {"[3, 3, 3]", "[6, 5, 4]"}) {
+    const Scenario s = ok(std::string("[[lattice]]\ncount = ") + count +
+                          "\ncenter = [0, 0, 0]\nsizes = \"nonuniform\"\nmass_per_particle = "
+                          "0.0005\nseed = 3\n");
+    const double n = static_cast<double>(s.bodies.size());
+    EXPECT_NEAR(s.particle_mass() / (0.0005 * n), 1.0, 1e-12) << count;
+  }
+  EXPECT_THAT(error_of("[[lattice]]\ncount = [1, 1, 1]\ncenter = [0, 0, 0]\ntotal_mass = 1.0\n"
+                       "mass_per_particle = 0.5\nsizes = \"nonuniform\"\n"),
+              AllOf(HasSubstr("test.toml:7:"), HasSubstr("lattice[0].mass_per_particle"),
+                    HasSubstr("not both")));
+  EXPECT_THAT(error_of("[[lattice]]\ncount = [1, 1, 1]\ncenter = [0, 0, 0]\nradius = 0.01\n"
+                       "mass_per_particle = 0.5\n"),
+              AllOf(HasSubstr("lattice[0].mass_per_particle"), HasSubstr("radius")));
+}
+
+TEST(Lattice, BottomCenterPutsTheLowestLayerThereAndStaysSymmetric) {
+  const Scenario s =
+      ok("[[lattice]]\ncount = [2, 3, 4]\nbottom_center = [0, 0, 0.5]\nradius = 0.01\n");
+  const double pitch = s.groups[0].pitch.z;
+  for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(s.bodies[i].position.z, 0.5) << i;
+  EXPECT_EQ(s.bodies[23].position.z, 0.5 + 3 * pitch);
+  EXPECT_EQ(s.bodies[0].position.x, -s.bodies[1].position.x);
+  EXPECT_EQ(s.bodies[0].position.y, -s.bodies[4].position.y);
+  EXPECT_THAT(error_of("[[lattice]]\ncount = [1, 1, 1]\ncenter = [0, 0, 0]\nbottom_center = "
+                       "[0, 0, 0]\nradius = 0.01\n"),
+              HasSubstr("give exactly one of center"));
+}
+
+TEST(Lattice, UprightGranulatesStandOnTheirLongestExtentAndPackCompactly) {
+  // Each granulate's two farthest vertices end up on one vertical line (to round-off of the
+  // rotation, 1e-12 of the length), and the compact pitch is taller than wide and still keeps
+  // every pair at least ε apart with the real geometry (brute force over all triangle pairs).
+  const Scenario s = ok(R"([[lattice]]
+count = [3, 3, 2]
+center = [0, 0, 0]
+shape = "granulate"
+triangles = 10
+radius = 0.005
+seed = 9
+upright = true
+spacing = "compact"
+)");
+  for (const ScenarioBody& b : s.bodies) {
+    const std::vector<Vec3>& v = s.shapes[b.shape].mesh.vertices;
+    double best = -1;
+    Vec3 d{};
+    for (std::size_t i = 0; i < v.size(); ++i)
+      for (std::size_t j = i + 1; j < v.size(); ++j)
+        if (norm2(v[j] - v[i]) > best) best = norm2(v[j] - v[i]), d = v[j] - v[i];
+    const Vec3 w = rotate(b.orientation, d);
+    EXPECT_NEAR(std::abs(w.z), norm(w), 1e-12 * norm(w));
+  }
+  const Vec3 pitch = s.groups[0].pitch;
+  EXPECT_GT(pitch.z, pitch.x);
+  double dmin = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < s.bodies.size(); ++i)
+    for (std::size_t j = i + 1; j < s.bodies.size(); ++j)
+      dmin = std::min(dmin, mesh_distance(s, s.bodies[i], s.bodies[j]));
+  EXPECT_GE(dmin, 0.001 * (1 - 1e-9));
+  EXPECT_THAT(error_of("[[lattice]]\ncount = [1, 1, 1]\ncenter = [0, 0, 0]\nshape = "
+                       "\"granulate\"\nradius = 0.01\nupright = true\nrandom_orientation = true\n"),
+              HasSubstr("not both"));
+}
+
+// ---- --set KEY=VALUE --------------------------------------------------------------------------
+
+TEST(Overrides, SetKeysAsIfTheFileSaidSo) {
+  const std::string text = std::string(kSim) +
+                           "[[material]]\nname = \"wood\"\nfriction = 0.5\n"
+                           "[[lattice]]\ncount = [2, 2, 2]\ncenter = [0, 0, 0]\nradius = 0.01\n";
+  const std::vector<std::string> o = {"lattice[0].count=[3, 1, 2]", "simulation.end_time=2.5",
+                                      "material.friction=0.25",     "lattice.count[2]=4",
+                                      "lattice.shape=granulate",    "output.hopper_every=0.5",
+                                      "simulation.seed=7"};
+  auto r = parse_scenario(text, "test.toml", o);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->bodies.size(), 3u * 1u * 4u);
+  EXPECT_EQ(r->end_time, 2.5);
+  EXPECT_EQ(r->materials[0].friction, 0.25);
+  EXPECT_EQ(r->bodies[0].shape_kind, ShapeKind::granulate);  // a bare word is a string
+  EXPECT_EQ(r->output.hopper_every, 0.5);                    // [output] created
+  EXPECT_EQ(r->seed, 7u);
+}
+
+TEST(Overrides, ErrorsNameTheSet) {
+  const std::string text = std::string(kSim) +
+                           "[[lattice]]\ncount = [2, 2, 2]\ncenter = [0, 0, 0]\nradius = 0.01\n"
+                           "[[lattice]]\ncount = [1, 1, 1]\ncenter = [1, 1, 1]\nradius = 0.01\n";
+  auto err = [&](const std::string& o) {
+    const std::vector<std::string> v{o};
+    auto r = parse_scenario(text, "test.toml", v);
+    EXPECT_FALSE(r) << o;
+    return r ? std::string() : r.error().message;
+  };
+  // A bad value: the usual message, located at the --set instead of a line.
+  EXPECT_THAT(err("lattice[0].radius=-1"),
+              AllOf(StartsWith("test.toml: --set lattice[0].radius=-1"),
+                    HasSubstr("key 'lattice[0].radius'"), HasSubstr("must be > 0")));
+  EXPECT_THAT(err("lattice[1].radus=0.1"),
+              AllOf(StartsWith("test.toml: --set lattice[1].radus=0.1"), HasSubstr("radius")));
+  EXPECT_THAT(err("lattice.count=[1,1,1]"), HasSubstr("has 2 entries: say which"));
+  EXPECT_THAT(err("lattice[2].count=[1,1,1]"), HasSubstr("there is no [2]"));
+  EXPECT_THAT(err("count"), HasSubstr("must read KEY=VALUE"));
+  EXPECT_THAT(err("simulation.end_time=[1,"), HasSubstr("is not a TOML value"));
+  EXPECT_THAT(err("simulation.end_time.x=1"), HasSubstr("is a value, not a table"));
+  EXPECT_THAT(err("lattice[0].radius=nan"), HasSubstr("finite"));
+  EXPECT_THAT(err("lattice[0].center=nan"), HasSubstr("must be an array of 3 numbers"));
+}
 
 TEST(ParticleList, ReadsThePeersFormat) {
   const auto dir = temp_dir("list");

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -43,7 +44,11 @@ struct OutputSpec {
   double checkpoint_every = 0.0;
   bool png = true;         // a picture of the final state
   double png_every = 0.0;  // pictures during the run
+  // The hopper series (discharge curve, energy budget: hopper.csv). Scenarios with a hopper
+  // default to kDefaultHopperEvery, others to never; < 0 only before loading has decided.
+  double hopper_every = -1.0;
 };
+inline constexpr double kDefaultHopperEvery = 0.01;  // s
 
 // A mesh the World will hold as one shape (shared by every body that names it).
 struct ScenarioShape {
@@ -137,11 +142,20 @@ struct Scenario {
 };
 
 // Reads and checks a scenario file; relative paths inside it are relative to its folder.
-Result<Scenario> load_scenario(const std::filesystem::path& path);
+//
+// `overrides` ("KEY=VALUE", the CLI's --set) change the file's keys before anything is checked,
+// as if the file said so: KEY is a dotted path with indices for arrays of tables
+// ("lattice[0].count", "simulation.end_time", "material[1].friction", "lattice[0].count[2]"; an
+// array of one table may omit its index: "lattice.count"), VALUE a TOML value ([30, 30, 12],
+// 0.5, "granulate"; a single bare word is a string). Missing tables are created. Errors about an
+// overridden value name the --set instead of a line: "FILE: --set KEY=VALUE: key '...': ...".
+Result<Scenario> load_scenario(const std::filesystem::path& path,
+                               std::span<const std::string> overrides = {});
 
 // The same from a string (tests). `name` is used in messages; relative paths are resolved
 // against name's parent folder (the working directory if it has none).
-Result<Scenario> parse_scenario(std::string_view toml, std::string_view name);
+Result<Scenario> parse_scenario(std::string_view toml, std::string_view name,
+                                std::span<const std::string> overrides = {});
 
 // The initial-overlap check load_scenario runs (exposed for scenarios assembled in code): no two
 // bodies of which at least one is free may intersect with their real geometry — spheres
