@@ -6,7 +6,8 @@ find_package(nlohmann_json CONFIG REQUIRED)
 add_executable(tridem_cli
   tridem/main.cpp
   tridem/mesh_commands.cpp
-  tridem/run_command.cpp)
+  tridem/run_command.cpp
+  tridem/runner.cpp)
 set_target_properties(tridem_cli PROPERTIES OUTPUT_NAME tridem
                                             RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(tridem_cli PRIVATE tridem::tridem CLI11::CLI11 fmt::fmt

@@ -286,5 +286,52 @@ check("hopper_small: runs", r.returncode == 0 and sh.get("status") == "end_time"
 check("hopper_small: pvd and png", os.path.exists("hopper/snapshot.pvd")
       and read("hopper/final.png", "rb")[:8] == b"\x89PNG\r\n\x1a\n")
 
+
+# --- the hopper series and metrics, --set ------------------------------------------------------
+# hopper_small for 0.6 s with 3 x 3 x 2 spheres (--set): the series starts at t = 0 every
+# 0.01 s; the discharged count never decreases and ends at the summary's; a checkpoint resume
+# gives the same series as the straight run.
+sets = ["--set", "lattice.count=[3,3,2]", "--set", "output.checkpoint_every=0.3"]
+r = run("run", hopper, *sets, "--end-time", "0.6", "--out", "hs", "--quiet")
+sh = summary("hs")
+hj = sh.get("hopper", {})
+rows = [line.split(",") for line in read("hs/hopper.csv").splitlines()] if os.path.exists(
+    "hs/hopper.csv") else [[]]
+check("hopper: runs with --set", r.returncode == 0 and sh.get("particles") == 18, r.stderr)
+check("hopper.csv header", rows[0] == ["time", "discharged", "discharged_fraction", "removed",
+                                       "kinetic_energy", "translational_kinetic_energy",
+                                       "dissipated_energy", "potential_energy"], rows[0])
+times = [float(x[0]) for x in rows[1:]]
+disc = [float(x[1]) for x in rows[1:]]
+check("hopper.csv every 0.01 s from 0", len(times) == 61 and times[0] == 0
+      and all(abs(b - a - 0.01) < 1e-4 for a, b in zip(times, times[1:])), times[:3])
+check("hopper.csv discharge monotone, ends at the summary's",
+      all(b >= a for a, b in zip(disc, disc[1:])) and disc[-1] == hj.get("discharged")
+      and disc[-1] > 0, (disc[-1:], hj.get("discharged")))
+check("hopper summary: metrics present",
+      set(hj.get("symmetry", {})) == {"IEx", "IEm", "Mx", "Mm", "Varx", "Varm"}
+      and abs(hj.get("outlet_over_max_extent", 0) - 0.05 / 0.011088) < 1e-3
+      and hj.get("particles") == 18, hj)
+# Energy budget: potential energy released = kinetic + dissipated + what the springs hold, so
+# kinetic + dissipated never exceeds the release by more than the elastic energy (< 1e-4 J for
+# a few overlaps of 0.5 mm at 1e4 N/m) while no sphere has left the domain.
+e0 = float(rows[1][7])
+bad = [x for x in rows[1:] if float(x[3]) == 0
+       and float(x[4]) + float(x[6]) > e0 - float(x[7]) + 1e-4]
+check("hopper.csv energy budget closes", not bad, bad[:2])
+shutil.copy("hs/checkpoint.bin", "hs_ckpt.bin")
+r = run("run", hopper, *sets, "--resume", "hs_ckpt.bin", "--end-time", "0.6", "--out", "hs",
+        "--quiet")
+r2 = run("run", hopper, *sets[:2], "--end-time", "0.6", "--out", "hs_other", "--quiet")
+check("hopper.csv: resumed = straight", r.returncode == 0
+      and read("hs/hopper.csv") == "".join(l + "\n" for l in map(",".join, rows)), r.stderr)
+r = run("run", hopper, "--set", "lattice.count=[2,2,2]", "--resume", "hs_ckpt.bin", "--out", "t",
+        "--quiet")
+check("checkpoint with other --set refused", r.returncode == 1 and "another scenario" in r.stderr,
+      r.stderr)
+r = run("check", hopper, "--set", "lattice.radius=-1")
+check("--set error names the --set", r.returncode == 1
+      and "--set lattice.radius=-1: key 'lattice[0].radius': must be > 0" in r.stderr, r.stderr)
+
 print(f"{passed} passed, {failed} failed")
 sys.exit(1 if failed else 0)

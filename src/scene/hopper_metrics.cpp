@@ -1,0 +1,145 @@
+#include "tridem/scene/hopper_metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "tridem/dynamics/rigid_body.hpp"
+
+namespace tridem {
+
+SymmetryMetrics symmetry_metrics(std::span<const double> x, std::span<const double> mass) {
+  SymmetryMetrics r;
+  const std::size_t n = std::min(x.size(), mass.size());
+  if (n == 0) return r;
+  double sx = 0, sxm = 0, sm = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    sx += x[i];
+    sxm += x[i] * mass[i];
+    sm += mass[i];
+  }
+  const auto count = static_cast<double>(n);
+  r.ie_x = sx / count;
+  r.ie_m = sm > 0 ? sxm / sm : 0.0;
+  double vx = 0, vm = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    r.m_x = std::max(r.m_x, std::abs(r.ie_x - x[i]));
+    r.m_m = std::max(r.m_m, std::abs(r.ie_m - x[i]));
+    vx += (x[i] - r.ie_x) * (x[i] - r.ie_x);
+    vm += (x[i] - r.ie_m) * (x[i] - r.ie_m);
+  }
+  r.var_x = vx / count;
+  r.var_m = vm / count;
+  return r;
+}
+
+namespace {
+bool below_outlet(const Scenario& s, const World& w, BodyId id) {
+  const Vec3 outlet = s.hopper ? s.hopper->outlet_centre : Vec3{0, 0, 0};
+  const Vec3 axis = s.hopper ? s.hopper->axis : Vec3{0, 0, 1};
+  return dot(w.state(id).position - outlet, axis) < 0.0;
+}
+}  // namespace
+
+void DischargeTracker::update(const Scenario& s, const World& w) {
+  passed_.resize(w.body_count(), 0);
+  for (std::size_t i = 0; i < passed_.size(); ++i) {
+    const auto id = static_cast<BodyId>(i);
+    if (!passed_[i] && w.active(id) && w.motion(id) == Motion::free && below_outlet(s, w, id))
+      passed_[i] = 1;
+  }
+}
+
+HopperMetrics hopper_metrics(const Scenario& s, const World& w, const DischargeTracker* tracker) {
+  HopperMetrics m;
+  m.time = w.time();
+  m.dissipated_energy = w.dissipated_energy();
+  const Vec3 g = w.settings().gravity;
+  const Vec3 outlet = s.hopper ? s.hopper->outlet_centre : Vec3{0, 0, 0};
+  const Vec3 axis = s.hopper ? s.hopper->axis : Vec3{0, 0, 1};
+  std::vector<double> x, mass;
+  double lo = INFINITY, hi = -INFINITY, left = INFINITY, right = -INFINITY;
+  const std::size_t n = std::min(w.body_count(), s.bodies.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto id = static_cast<BodyId>(i);
+    if (w.motion(id) != Motion::free) continue;
+    ++m.particles;
+    const BodyState& st = w.state(id);
+    const double along = dot(st.position - outlet, axis);
+    const bool below = along < 0.0;
+    m.below_outlet += below ? 1 : 0;
+    const bool seen = tracker && i < tracker->passed().size() && tracker->passed()[i] != 0;
+    m.discharged += (tracker ? seen || below : below) ? 1 : 0;
+    if (!w.active(id)) {
+      ++m.removed;
+      continue;
+    }
+    ++m.in_domain;
+    const BodyInertia& in = w.inertia(id);
+    x.push_back(st.position.x - outlet.x);
+    mass.push_back(in.mass);
+    const double vt = 0.5 * in.mass * norm2(st.velocity);
+    m.translational_kinetic_energy += vt;
+    m.kinetic_energy += kinetic_energy(st, in);
+    m.potential_energy -= in.mass * dot(g, st.position);
+    if (below) {
+      ++m.pile_particles;
+      lo = std::min(lo, along);
+      hi = std::max(hi, along);
+      left = std::min(left, st.position.x);
+      right = std::max(right, st.position.x);
+    }
+  }
+  m.discharged_fraction =
+      m.particles > 0 ? static_cast<double>(m.discharged) / static_cast<double>(m.particles) : 0;
+  m.symmetry = symmetry_metrics(x, mass);
+  if (m.pile_particles >= 2) {
+    m.pile_height = hi - lo;
+    m.pile_width = right - left;
+  }
+  return m;
+}
+
+OutletRatios outlet_ratios(const Scenario& s) {
+  OutletRatios r;
+  if (!s.hopper) return r;
+  std::vector<double> shape_extent(s.shapes.size(), -1.0);
+  double sum = 0;
+  std::size_t count = 0;
+  for (const ScenarioBody& b : s.bodies) {
+    if (b.motion != Motion::free) continue;
+    double e = 2.0 * b.radius;
+    if (b.shape_kind != ShapeKind::sphere) {
+      double& cached = shape_extent[b.shape];
+      if (cached < 0) {
+        const std::vector<Vec3>& v = s.shapes[b.shape].mesh.vertices;
+        double d2 = 0;
+        for (std::size_t i = 0; i < v.size(); ++i)
+          for (std::size_t j = i + 1; j < v.size(); ++j) d2 = std::max(d2, norm2(v[i] - v[j]));
+        cached = std::sqrt(d2);
+      }
+      e = cached;
+    }
+    r.max_extent = std::max(r.max_extent, e);
+    sum += e;
+    ++count;
+  }
+  if (count == 0) return r;
+  r.mean_extent = sum / static_cast<double>(count);
+  r.over_max_extent = s.hopper->outlet_width / r.max_extent;
+  r.over_mean_extent = s.hopper->outlet_width / r.mean_extent;
+  return r;
+}
+
+void hopper_row(const HopperMetrics& m, std::vector<double>& out) {
+  const double row[kHopperSeriesColumns] = {m.time,
+                                            static_cast<double>(m.discharged),
+                                            m.discharged_fraction,
+                                            static_cast<double>(m.removed),
+                                            m.kinetic_energy,
+                                            m.translational_kinetic_energy,
+                                            m.dissipated_energy,
+                                            m.potential_energy};
+  out.insert(out.end(), row, row + kHopperSeriesColumns);
+}
+
+}  // namespace tridem
