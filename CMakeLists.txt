@@ -94,7 +94,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 add_library(tridem_output STATIC
   src/output/vtk_writer.cpp
-  src/output/png_renderer.cpp)
+  src/output/png_renderer.cpp
+  src/output/figures.cpp)
 target_link_libraries(tridem_output PUBLIC tridem_math PRIVATE tridem_io PkgConfig::CAIRO)
 tridem_set_warnings(tridem_output)
 
