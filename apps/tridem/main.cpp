@@ -6,6 +6,7 @@
 
 #include "mesh_commands.hpp"
 #include "run_command.hpp"
+#include "study_command.hpp"
 #include "tridem/version.hpp"
 
 int main(int argc, char** argv) {
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   tridem::cli::add_mesh_commands(app, exit_code);
   tridem::cli::add_run_commands(app, exit_code);
+  tridem::cli::add_study_commands(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
