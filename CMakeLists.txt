@@ -46,9 +46,22 @@ add_library(tridem_geometry STATIC
   src/geometry/mass_properties.cpp
   src/geometry/closest_points.cpp
   src/geometry/granulate.cpp
-  src/geometry/primitives.cpp)
+  src/geometry/primitives.cpp
+  src/geometry/triangle_batch.cpp
+  src/geometry/triangle_batch_scalar.cpp)
 target_link_libraries(tridem_geometry PUBLIC tridem_math PRIVATE Qhull::qhull_r $<BUILD_INTERFACE:Eigen3::Eigen>)
 tridem_set_warnings(tridem_geometry)
+# The batched triangle kernel once per instruction set, chosen at run time (triangle_batch.cpp).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  target_sources(tridem_geometry PRIVATE src/geometry/triangle_batch_avx2.cpp
+                                         src/geometry/triangle_batch_avx512.cpp)
+  set_source_files_properties(src/geometry/triangle_batch_avx2.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(src/geometry/triangle_batch_avx512.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-mavx2;-mfma")
+  set_source_files_properties(src/geometry/triangle_batch.cpp PROPERTIES
+                              COMPILE_DEFINITIONS TRIDEM_KERNEL_X86)
+endif()
 
 # io: mesh files.
 add_library(tridem_io STATIC

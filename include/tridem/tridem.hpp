@@ -15,6 +15,7 @@
 #include "tridem/geometry/mass_properties.hpp"
 #include "tridem/geometry/mesh_validation.hpp"
 #include "tridem/geometry/triangle.hpp"
+#include "tridem/geometry/triangle_batch.hpp"
 #include "tridem/geometry/triangle_mesh.hpp"
 #include "tridem/io/mesh_io.hpp"
 #include "tridem/math/mat3.hpp"
