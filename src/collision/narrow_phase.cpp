@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "tridem/geometry/closest_points.hpp"
+#include "tridem/geometry/triangle_batch.hpp"
 
 namespace tridem {
 namespace {
@@ -788,11 +789,32 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
     s.keys.push_back((static_cast<std::uint64_t>(c.a) << 32) | c.b);
   sorted_unique(s.keys);
 
+  // The pairs that pass the box pre-test go through the batched exact kernel first
+  // (triangle_batch.hpp): its distance is closest_points()'s bit for bit, which for separated
+  // pairs is signed_closest_points()'s, so dropping the pairs it puts out of range drops exactly
+  // the ones the full query below would drop; intersecting pairs (signed distance <= 0) always go
+  // on. The full query then runs on the few pairs in range only.
   const bool boxes = have_boxes(mesh_a) && have_boxes(mesh_b);
-  s.elements.clear();
+  s.batch_keys.clear();
+  s.batch_a.clear();
+  s.batch_b.clear();
   for (const std::uint64_t key : s.keys) {
     const auto a = static_cast<std::uint32_t>(key >> 32), b = static_cast<std::uint32_t>(key);
     if (boxes && box_gap(mesh_a.triangle_boxes[a], mesh_b.triangle_boxes[b]) > range) continue;
+    s.batch_keys.push_back(key);
+    s.batch_a.push_back(mesh_a.triangle(a));
+    s.batch_b.push_back(mesh_b.triangle(b));
+  }
+  const std::size_t batch = s.batch_keys.size();
+  s.batch_distance.resize(batch);
+  s.batch_flags.resize(batch);
+  triangle_distances(s.batch_a, s.batch_b, batch, s.batch_distance.data(), s.batch_flags.data());
+
+  s.elements.clear();
+  for (std::size_t i = 0; i < batch; ++i) {
+    if (!(s.batch_flags[i] & kPairIntersecting) && !(s.batch_distance[i] < range)) continue;
+    const std::uint64_t key = s.batch_keys[i];
+    const auto a = static_cast<std::uint32_t>(key >> 32), b = static_cast<std::uint32_t>(key);
     const Triangle ta = mesh_a.triangle(a), tb = mesh_b.triangle(b);
     const SignedClosestPoints c = signed_closest_points(ta, tb);
     if (!(c.distance < range)) continue;

@@ -8,9 +8,11 @@
 //
 // Mesh–mesh, in order (the details and their reasons are in narrow_phase.cpp):
 //  1. Elements: every candidate pair (a, b) with exact signed distance d < ε
-//     (signed_closest_points). A separated pair whose gap lies behind one of its faces looks
-//     through a body (a triangle wholly inside the other body, the far face of a thin plate) and
-//     is "deep" like an intersecting pair.
+//     (signed_closest_points; the pairs past the box pre-test go first through the batched
+//     exact kernel of triangle_batch.hpp, whose distance is the same bit for bit, and only those
+//     it finds in range or intersecting reach the full query). A separated pair whose gap lies
+//     behind one of its faces looks through a body (a triangle wholly inside the other body, the
+//     far face of a thin plate) and is "deep" like an intersecting pair.
 //  2. Deep elements are measured along a remembered normal n when `previous` patches exist:
 //     d = the signed distance of the two triangles along n (a ray cast in their Minkowski
 //     difference; min_k a_k·n − max_k b_k·n, bit for bit, when n is a face normal), so depth
@@ -52,6 +54,7 @@
 #include <vector>
 
 #include "tridem/geometry/triangle.hpp"
+#include "tridem/geometry/triangle_batch.hpp"
 #include "tridem/geometry/triangle_mesh.hpp"
 #include "tridem/math/vec3.hpp"
 
@@ -191,6 +194,11 @@ struct NarrowPhaseScratch {
   std::vector<narrow_phase_detail::MatchCandidate> match_candidates;
   std::vector<std::int32_t> match;  // group -> previous patch or -1
   std::vector<std::uint8_t> previous_taken;
+  // Mesh–mesh: the box-filtered candidate pairs as a batch for the vectorised exact kernel.
+  std::vector<std::uint64_t> batch_keys;
+  TriangleBatch batch_a, batch_b;
+  std::vector<double> batch_distance;
+  std::vector<std::uint8_t> batch_flags;
 };
 
 // Two spheres: at most one patch (returns false when d >= range). n = (c_A − c_B)/|c_A − c_B|,
