@@ -14,10 +14,11 @@
 //    p, q, r, s, evaluated as below, satisfies |det - exact| <= (7 + 56 eps) eps * perm, perm
 //    being the same expression with absolute values (o3derrboundA, Shewchuk 1997 §4.3); a 2x2
 //    minor likewise with (3 + 16 eps) eps (ccwerrboundA). A sign is certified when
-//    |det| > bound; a lane whose decision rests on an uncertified sign is flagged. With all the
-//    signs it uses certified, the decision is the reference's (general position: an edge crosses
-//    the other plane strictly and the line through it passes strictly inside or outside the
-//    three edges), so it is exact;
+//    |det| > bound; a lane whose decision rests on an uncertified sign is flagged. The decision
+//    itself: the six corner-plane signs of the reference (plane_side, bit for bit), then, unless
+//    one triangle lies strictly on one side of the other's plane, the two orientation signs of
+//    Devillers & Guigue (2002). With every sign it uses certified non-zero the pair is in general
+//    position and the decision is exact, hence the reference's (which is exact everywhere);
 //  - a triangle whose non-degeneracy no 2x2 minor certifies (needles, points, underflow) is
 //    flagged: the reference decides it with exact arithmetic;
 //  - a squared distance that is not > 2^-960 (gaps below 1e-144, NaN) is flagged: the reference
@@ -125,49 +126,52 @@ inline V plane_side(const Tri& t, const P& p, M& pos, M& neg) {
   return det;
 }
 
-// Certified signs of orient3d(p, q, t.v[k], t.v[k+1]) for k = 0, 1, 2, in detail::orient3d's
-// evaluation order (a = p as the origin), so o3derrboundA applies.
-inline void edge_line_signs(const P& p, const P& u, const Tri& t, M pos[3], M neg[3]) {
-  P r[3];
-  V ar[3][3];
-  for (int k = 0; k < 3; ++k) {
-    r[k] = t.v[k] - p;
-    ar[k][0] = vabs(r[k].x);
-    ar[k][1] = vabs(r[k].y);
-    ar[k][2] = vabs(r[k].z);
-  }
-  for (int k = 0; k < 3; ++k) {
-    const P& v = r[k];
-    const P& w = r[k == 2 ? 0 : k + 1];
-    const V* aw = ar[k == 2 ? 0 : k + 1];
-    const V uyvz = u.y * v.z, uzvy = u.z * v.y;
-    const V uzvx = u.z * v.x, uxvz = u.x * v.z;
-    const V uxvy = u.x * v.y, uyvx = u.y * v.x;
-    const V det = (w.x * (uyvz - uzvy) + w.y * (uzvx - uxvz)) + w.z * (uxvy - uyvx);
-    const V perm = (aw[0] * (vabs(uyvz) + vabs(uzvy)) + aw[1] * (vabs(uzvx) + vabs(uxvz))) +
-                   aw[2] * (vabs(uxvy) + vabs(uyvx));
-    const V bound = kB3 * perm;
-    pos[k] = det > bound;
-    neg[k] = -det > bound;
-  }
+// Certified sign of orient3d(a, b, c, d) = (d - a) . ((b - a) x (c - a)), in detail::orient3d's
+// evaluation order (a as the origin), so o3derrboundA applies.
+inline void orient3d_sign(const P& a, const P& b, const P& c, const P& d, M& pos, M& neg) {
+  const P u = b - a, v = c - a, w = d - a;
+  const V uyvz = u.y * v.z, uzvy = u.z * v.y;
+  const V uzvx = u.z * v.x, uxvz = u.x * v.z;
+  const V uxvy = u.x * v.y, uyvx = u.y * v.x;
+  const V det = (w.x * (uyvz - uzvy) + w.y * (uzvx - uxvz)) + w.z * (uxvy - uyvx);
+  const V perm = (vabs(w.x) * (vabs(uyvz) + vabs(uzvy)) + vabs(w.y) * (vabs(uzvx) + vabs(uxvz))) +
+                 vabs(w.z) * (vabs(uxvy) + vabs(uyvx));
+  const V bound = kB3 * perm;
+  pos = det > bound;
+  neg = -det > bound;
 }
 
-// Edges of `s` (certified plane sides spos/sneg w.r.t. t) against triangle t: `hit` where an
-// edge certainly meets t, `undecided` where a straddling edge's line test is not certified.
-inline void edges_against(const Tri& s, const M spos[3], const M sneg[3], const Tri& t, M todo,
-                          M& hit, M& undecided) {
-  for (int i = 0; i < 3; ++i) {
-    const int j = i == 2 ? 0 : i + 1;
-    const M straddle = todo & ((spos[i] & sneg[j]) | (sneg[i] & spos[j]));
-    if (!any(straddle)) continue;
-    M pos[3], neg[3];
-    edge_line_signs(s.v[i], s.e[i], t, pos, neg);
-    const M all_pos = pos[0] & pos[1] & pos[2], all_neg = neg[0] & neg[1] & neg[2];
-    const M edge_hit = all_pos | all_neg;
-    const M edge_miss = (pos[0] | pos[1] | pos[2]) & (neg[0] | neg[1] | neg[2]);
-    hit |= straddle & edge_hit;
-    undecided |= straddle & ~(edge_hit | edge_miss);
-  }
+// The corners of t rotated so that the first is the one alone on its side of the other plane
+// (`pos`: certified positive sides; all three signs certified, not all equal).
+inline void lone_first(const Tri& t, const M pos[3], P& p1, P& p2, P& p3, M& p1_pos) {
+  const M lone0 = (pos[0] ^ pos[1]) & (pos[0] ^ pos[2]);
+  const M lone1 = (pos[1] ^ pos[0]) & (pos[1] ^ pos[2]);
+  p1 = psel(lone0, t.v[0], psel(lone1, t.v[1], t.v[2]));
+  p2 = psel(lone0, t.v[1], psel(lone1, t.v[2], t.v[0]));
+  p3 = psel(lone0, t.v[2], psel(lone1, t.v[0], t.v[1]));
+  p1_pos = lone0 ? pos[0] : (lone1 ? pos[1] : pos[2]);
+}
+
+// Devillers & Guigue, "Faster triangle-triangle intersection tests" (INRIA RR-4488, 2002), for
+// two triangles whose six corner-plane signs are all certified non-zero and neither of which lies
+// on one side of the other's plane: with a1 (b1) the corner of A (B) alone on its side of the
+// other's plane, and b2, b3 (a2, a3) swapped when a1 (b1) lies on the negative side, both
+// triangles cross the line where the planes meet and they intersect iff their two intervals on
+// it overlap, i.e. iff orient3d(a1, a2, b1, b2) <= 0 and orient3d(a1, a3, b1, b3) >= 0. Zero is
+// never certified, so lanes decided here are in general position, where the test is exact.
+inline void planes_crossing_test(const Tri& A, const M apos[3], const Tri& B, const M bpos[3],
+                                 M& hit, M& decided) {
+  P a1, a2, a3, b1, b2, b3;
+  M a1_pos, b1_pos;
+  lone_first(A, apos, a1, a2, a3, a1_pos);
+  lone_first(B, bpos, b1, b2, b3, b1_pos);
+  const P sb2 = psel(a1_pos, b2, b3), sb3 = psel(a1_pos, b3, b2);
+  const P sa2 = psel(b1_pos, a2, a3), sa3 = psel(b1_pos, a3, a2);
+  M xpos, xneg, ypos, yneg;
+  orient3d_sign(a1, sa2, b1, sb2, xpos, xneg);
+  orient3d_sign(a1, sa3, b1, sb3, ypos, yneg);
+  hit = xneg & ypos;
+  decided = (xpos | xneg) & (ypos | yneg);
 }
 
 // over_face() of the reference.
@@ -206,13 +210,14 @@ inline void chunk(const double* const* ca, const double* const* cb, std::size_t 
   const M todo = ~separated & ~needs_exact;
   M sides_certified = M{} - 1;
   for (int k = 0; k < 3; ++k) sides_certified &= (apos[k] | aneg[k]) & (bpos[k] | bneg[k]);
-  M hit = M{}, undecided = ~sides_certified;
+  M intersecting = M{};
   if (any(todo)) {
-    edges_against(A, apos, aneg, B, todo, hit, undecided);
-    edges_against(B, bpos, bneg, A, todo, hit, undecided);
+    M hit, decided;
+    planes_crossing_test(A, apos, B, bpos, hit, decided);
+    decided &= sides_certified;
+    intersecting = todo & decided & hit;
+    needs_exact |= todo & ~decided;
   }
-  const M intersecting = todo & hit;
-  needs_exact |= todo & ~hit & undecided;
 
   // The 15-feature minimum (feature_minimum of the reference): squared distances in the
   // reference's candidate order, the first strict minimum wins; the winner's difference vector
