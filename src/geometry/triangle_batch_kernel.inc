@@ -73,11 +73,17 @@ inline V norm2(const P& a) { return dot(a, a); }
 inline P psel(M m, const P& a, const P& b) {
   return {sel(m, a.x, b.x), sel(m, a.y, b.y), sel(m, a.z, b.z)};
 }
-// clamp01 of the reference: NaN maps to 0.
-inline V clamp01(V x) {
-  const V y = sel(x > 0.0, x, splat(0.0));
-  return sel(y < 1.0, y, splat(1.0));
-}
+// a > b ? a : b and a < b ? a : b, NaN giving b: exactly x86's max/min instructions, which the
+// per-ISA files supply (TRIDEM_KERNEL_MAX/MIN) where the compiler does not match the selects.
+#ifdef TRIDEM_KERNEL_MAX
+inline V vmax(V a, V b) { return TRIDEM_KERNEL_MAX(a, b); }
+inline V vmin(V a, V b) { return TRIDEM_KERNEL_MIN(a, b); }
+#else
+inline V vmax(V a, V b) { return sel(a > b, a, b); }
+inline V vmin(V a, V b) { return sel(a < b, a, b); }
+#endif
+// clamp01 of the reference (x > 0 ? x : 0, then y < 1 ? y : 1): NaN maps to 0.
+inline V clamp01(V x) { return vmin(vmax(x, splat(0.0)), splat(1.0)); }
 inline V safe_inverse(V x) { return sel(x > 0.0, 1.0 / x, splat(0.0)); }
 
 // prepare() of the reference, minus the exact fallback (flagged instead).
@@ -177,8 +183,7 @@ inline void planes_crossing_test(const Tri& A, const M apos[3], const Tri& B, co
 // over_face() of the reference.
 inline M over_face(const Tri& t, const P& p) {
   const V d0 = dot(t.g[0], p - t.v[0]), d1 = dot(t.g[1], p - t.v[1]), d2 = dot(t.g[2], p - t.v[2]);
-  const V m = sel(d0 < d1, d0, d1);
-  return sel(m < d2, m, d2) >= 0.0;
+  return vmin(vmin(d0, d1), d2) >= 0.0;
 }
 
 // One chunk of W pairs.
@@ -220,8 +225,10 @@ inline void chunk(const double* const* ca, const double* const* cb, std::size_t 
   }
 
   // The 15-feature minimum (feature_minimum of the reference): squared distances in the
-  // reference's candidate order, the first strict minimum wins; the winner's difference vector
-  // on_a - on_b is kept for the final norm.
+  // reference's candidate order, the first strict minimum wins, and the distance is the norm of
+  // the winner's on_a - on_b. For a vertex-face winner that norm is not its d2, so the vertex-face
+  // winner's difference vector is kept; for an edge-edge winner it is its d2 bit for bit (the same
+  // operations), so the edge-edge candidates only keep their minimum.
   // Starting from +inf with a strict < is the reference's "best = 0" except when candidate 0 is
   // NaN (the reference then keeps it): such lanes (overflowing inputs) are flagged.
   constexpr double kInf = __builtin_inf();
@@ -229,7 +236,7 @@ inline void chunk(const double* const* ca, const double* const* cb, std::size_t 
   P diff = {splat(0.0), splat(0.0), splat(0.0)};
   const auto take = [&](V d2, const P& dv) {
     const M m = d2 < best;
-    best = sel(m, d2, best);
+    best = vmin(d2, best);
     diff = psel(m, dv, diff);
   };
   for (int i = 0; i < 3; ++i) {
@@ -243,6 +250,7 @@ inline void chunk(const double* const* ca, const double* const* cb, std::size_t 
     const P on_a = B.v[i] - A.n * (sb[i] * A.inv_n2);
     take(d2, on_a - B.v[i]);
   }
+  V best_ee = splat(kInf);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) {
       // segment_parameters of the reference.
@@ -258,9 +266,10 @@ inline void chunk(const double* const* ca, const double* const* cb, std::size_t 
       const V t = clamp01((b * clamp01(s_line) + f) * B.inv_e2[j]);
       const V s = clamp01((b * t - c) * A.inv_e2[i]);
       const P dv = (p0 + d1 * s) - (q0 + d2v * t);
-      take(norm2(dv), dv);
+      best_ee = vmin(norm2(dv), best_ee);
     }
-  const V n2 = norm2(diff);
+  // Ties go to the earlier candidate: a vertex-face one.
+  const V n2 = sel(best_ee < best, best_ee, norm2(diff));
   const M normal = n2 > kTiny2;
   needs_exact |= ~intersecting & ~normal;  // also NaN: n2 > kTiny2 is false
   const V root_in = sel(normal, n2, splat(0.0));

@@ -3,4 +3,9 @@
 // triangle_batch_kernel.inc.
 #define TRIDEM_KERNEL_LANES 2
 #define TRIDEM_KERNEL_ENTRY triangle_batch_kernel_scalar
+#if defined(__SSE2__)
+#include <immintrin.h>
+#define TRIDEM_KERNEL_MAX(a, b) _mm_max_pd(a, b)
+#define TRIDEM_KERNEL_MIN(a, b) _mm_min_pd(a, b)
+#endif
 #include "triangle_batch_kernel.inc"
