@@ -6,6 +6,8 @@
 // (bench/results/kernel.csv is the one measured on the project's machine).
 //
 //   build/bench/kernel_bench [--csv=bench/results/kernel.csv] [Google Benchmark flags]
+//   (the committed CSV: --benchmark_min_time=1 --benchmark_repetitions=3
+//    --benchmark_report_aggregates_only=true, medians)
 #include <benchmark/benchmark.h>
 
 #include <cstddef>
@@ -110,7 +112,9 @@ class CsvTee : public benchmark::ConsoleReporter {
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);
     for (const Run& r : runs) {
+      // With --benchmark_repetitions, the median stands for the repetitions.
       if (r.error_occurred) continue;
+      if (r.run_type == Run::RT_Aggregate && r.aggregate_name != "median") continue;
       const auto get = [&](const char* k) {
         const auto it = r.counters.find(k);
         return it == r.counters.end() ? 0.0 : it->second.value;

@@ -8,6 +8,8 @@
 // GCC 12 warns about the deliberately undefined pass-through operand inside _mm512_min_pd.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wuninitialized"
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include "triangle_batch_kernel.inc"
 #pragma GCC diagnostic pop

@@ -8,7 +8,7 @@
 // a scalar one, and -ffp-contract=off (global) forbids fused multiply-adds, so every distance
 // this kernel returns is bit for bit the reference's, at every level. What the kernel cannot
 // repeat without branches is the reference's exact fallback; it flags such lanes instead
-// (kNeedsExact) and the caller resolves them with the reference:
+// (kFlagNeedsExact) and the caller resolves them with the reference:
 //  - the intersection decision uses the reference's own floating-point filters with Shewchuk's
 //    forward error bounds (exact_predicates.hpp): an orientation determinant det of the points
 //    p, q, r, s, evaluated as below, satisfies |det - exact| <= (7 + 56 eps) eps * perm, perm

@@ -141,6 +141,8 @@ TEST(TriangleBatch, RandomPairsMatchTheReferenceAtEveryScale) {
       p.add(a, random_triangle(rng, c + rng.unit_vector() * (sep * size), size));
     }
     const Outcome o = expect_same_as_reference(p);
+    std::printf("size %g: %zu pairs, intersecting %zu, resolved exactly %zu\n", size, p.size(),
+                o.intersecting, o.resolved);
     SCOPED_TRACE(size);
     EXPECT_GT(o.intersecting, 2000u);        // both outcomes in quantity
     EXPECT_LT(o.resolved, p.size() / 1000);  // the vector path decides almost all
@@ -168,6 +170,8 @@ TEST(TriangleBatch, NearlyTouchingPairsMatchTheReference) {
     ++moved;
   }
   const Outcome o = expect_same_as_reference(p);
+  std::printf("nearly touching pairs: %zu, intersecting %zu, resolved exactly %zu\n", p.size(),
+              o.intersecting, o.resolved);
   EXPECT_GT(o.resolved, static_cast<std::size_t>(moved) / 20);  // many within the bounds
   EXPECT_GT(o.intersecting, static_cast<std::size_t>(moved) / 10);
 }
@@ -219,6 +223,8 @@ TEST(TriangleBatch, ExactlyTouchingLatticePairs) {
     p.add(b, a);
   }
   const Outcome o = expect_same_as_reference(p);
+  std::printf("lattice pairs: %zu, intersecting %zu, resolved exactly %zu\n", p.size(),
+              o.intersecting, o.resolved);
   EXPECT_GT(o.intersecting, 20000u);
   EXPECT_GT(o.resolved, 10000u);  // touching pairs must have gone to the exact path
 }
