@@ -413,6 +413,7 @@ Result<void> Runner::write_summary(const std::string& status, const std::string&
                    {"discharged", h.discharged},
                    {"discharged_fraction", h.discharged_fraction},
                    {"below_outlet", h.below_outlet},
+                   {"spilled", h.spilled},
                    {"in_domain", h.in_domain},
                    {"removed", h.removed},
                    {"symmetry",

@@ -33,10 +33,25 @@ SymmetryMetrics symmetry_metrics(std::span<const double> x, std::span<const doub
 }
 
 namespace {
-bool below_outlet(const Scenario& s, const World& w, BodyId id) {
+// Where a centre lies: above the outlet plane, below it inside the funnel's footprint (through
+// the outlet), or below it outside (it fell past the funnel). The footprint's edge is taken
+// halfway between the outlet's inner and outer bottom edges (half-widths a0 and b0 = a0 + t L/H);
+// a particle through the outlet has its centre inside a0, one past the outer wall outside b0.
+enum Place : std::uint8_t { above = 0, through = 1, outside = 2 };
+Place place(const Scenario& s, const Vec3& p) {
   const Vec3 outlet = s.hopper ? s.hopper->outlet_centre : Vec3{0, 0, 0};
   const Vec3 axis = s.hopper ? s.hopper->axis : Vec3{0, 0, 1};
-  return dot(w.state(id).position - outlet, axis) < 0.0;
+  const double along = dot(p - outlet, axis);
+  if (!(along < 0.0)) return above;
+  if (!s.hopper) return through;
+  const HopperInfo& h = *s.hopper;
+  const double a0 = 0.5 * h.outlet_width, a1 = 0.5 * h.top_width;
+  const double b0 = a0 + h.wall_thickness * std::hypot(h.height, a1 - a0) / h.height;
+  const Vec3 lateral = (p - outlet) - along * axis;
+  // The square footprint for the usual vertical hopper; a tilted one by its inscribed circle.
+  const bool vertical = axis.x == 0.0 && axis.y == 0.0;
+  const double r = vertical ? std::max(std::abs(lateral.x), std::abs(lateral.y)) : norm(lateral);
+  return r <= 0.5 * (a0 + b0) ? through : outside;
 }
 }  // namespace
 
@@ -44,8 +59,8 @@ void DischargeTracker::update(const Scenario& s, const World& w) {
   passed_.resize(w.body_count(), 0);
   for (std::size_t i = 0; i < passed_.size(); ++i) {
     const auto id = static_cast<BodyId>(i);
-    if (!passed_[i] && w.active(id) && w.motion(id) == Motion::free && below_outlet(s, w, id))
-      passed_[i] = 1;
+    if (!passed_[i] && w.active(id) && w.motion(id) == Motion::free)
+      passed_[i] = place(s, w.state(id).position);
   }
 }
 
@@ -67,8 +82,12 @@ HopperMetrics hopper_metrics(const Scenario& s, const World& w, const DischargeT
     const double along = dot(st.position - outlet, axis);
     const bool below = along < 0.0;
     m.below_outlet += below ? 1 : 0;
-    const bool seen = tracker && i < tracker->passed().size() && tracker->passed()[i] != 0;
-    m.discharged += (tracker ? seen || below : below) ? 1 : 0;
+    // The tracker's verdict (where the centre first went below the outlet plane), else now.
+    const std::uint8_t seen = tracker && i < tracker->passed().size() ? tracker->passed()[i] : 0;
+    const std::uint8_t where =
+        seen != above ? seen : static_cast<std::uint8_t>(place(s, st.position));
+    m.discharged += where == through ? 1 : 0;
+    m.spilled += where == outside ? 1 : 0;
     if (!w.active(id)) {
       ++m.removed;
       continue;
@@ -134,6 +153,7 @@ void hopper_row(const HopperMetrics& m, std::vector<double>& out) {
   const double row[kHopperSeriesColumns] = {m.time,
                                             static_cast<double>(m.discharged),
                                             m.discharged_fraction,
+                                            static_cast<double>(m.spilled),
                                             static_cast<double>(m.removed),
                                             m.kinetic_energy,
                                             m.translational_kinetic_energy,

@@ -298,9 +298,10 @@ hj = sh.get("hopper", {})
 rows = [line.split(",") for line in read("hs/hopper.csv").splitlines()] if os.path.exists(
     "hs/hopper.csv") else [[]]
 check("hopper: runs with --set", r.returncode == 0 and sh.get("particles") == 18, r.stderr)
-check("hopper.csv header", rows[0] == ["time", "discharged", "discharged_fraction", "removed",
-                                       "kinetic_energy", "translational_kinetic_energy",
-                                       "dissipated_energy", "potential_energy"], rows[0])
+check("hopper.csv header", rows[0] == ["time", "discharged", "discharged_fraction", "spilled",
+                                       "removed", "kinetic_energy",
+                                       "translational_kinetic_energy", "dissipated_energy",
+                                       "potential_energy"], rows[0])
 times = [float(x[0]) for x in rows[1:]]
 disc = [float(x[1]) for x in rows[1:]]
 check("hopper.csv every 0.01 s from 0", len(times) == 61 and times[0] == 0
@@ -315,9 +316,9 @@ check("hopper summary: metrics present",
 # Energy budget: potential energy released = kinetic + dissipated + what the springs hold, so
 # kinetic + dissipated never exceeds the release by more than the elastic energy (< 1e-4 J for
 # a few overlaps of 0.5 mm at 1e4 N/m) while no sphere has left the domain.
-e0 = float(rows[1][7])
-bad = [x for x in rows[1:] if float(x[3]) == 0
-       and float(x[4]) + float(x[6]) > e0 - float(x[7]) + 1e-4]
+e0 = float(rows[1][8])
+bad = [x for x in rows[1:] if float(x[4]) == 0
+       and float(x[5]) + float(x[7]) > e0 - float(x[8]) + 1e-4]
 check("hopper.csv energy budget closes", not bad, bad[:2])
 shutil.copy("hs/checkpoint.bin", "hs_ckpt.bin")
 r = run("run", hopper, *sets, "--resume", "hs_ckpt.bin", "--end-time", "0.6", "--out", "hs",

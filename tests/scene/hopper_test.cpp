@@ -5,12 +5,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <set>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
+#include "tridem/geometry/mass_properties.hpp"
 #include "tridem/scene/build_world.hpp"
 #include "tridem/scene/scenario.hpp"
 
@@ -63,8 +67,9 @@ position = [0, 0, -0.06]
 )";
 
 TEST(HopperMetrics, DischargedPileEnergyAndOutletRatio) {
-  // Three spheres of r = 5 mm: one in the funnel, two below the outlet (z = 0) at rest on
-  // nothing yet. Discharged 2 of 3; the pile is the two below: width 0.08 m, height 0.01 m.
+  // Three spheres of r = 5 mm: one in the funnel, two below the outlet plane (z = 0): b under
+  // the outlet (|x| < a0 = 0.025 m), c beside the funnel (|x| = 0.05 m > b0 = 0.0308 m): one
+  // discharged, one spilled. The pile is the two below: width 0.06 m, height 0.01 m.
   const Scenario s = scenario(std::string(kHopper) + R"(
 [[body]]
 name = "a"
@@ -76,7 +81,7 @@ velocity = [0, 0, -2]
 name = "b"
 shape = "sphere"
 radius = 0.005
-position = [-0.03, 0, -0.03]
+position = [-0.01, 0, -0.03]
 [[body]]
 name = "c"
 shape = "sphere"
@@ -87,18 +92,19 @@ position = [0.05, 0.01, -0.04]
   ASSERT_TRUE(w) << w.error().message;
   const HopperMetrics h = hopper_metrics(s, *w);
   EXPECT_EQ(h.particles, 3u);
-  EXPECT_EQ(h.discharged, 2u);
-  EXPECT_DOUBLE_EQ(h.discharged_fraction, 2.0 / 3.0);
+  EXPECT_EQ(h.discharged, 1u);
+  EXPECT_EQ(h.spilled, 1u);
+  EXPECT_DOUBLE_EQ(h.discharged_fraction, 1.0 / 3.0);
   EXPECT_EQ(h.in_domain, 3u);
   EXPECT_EQ(h.removed, 0u);
   EXPECT_EQ(h.pile_particles, 2u);
-  EXPECT_DOUBLE_EQ(h.pile_width, 0.08);
+  EXPECT_DOUBLE_EQ(h.pile_width, 0.06);
   EXPECT_DOUBLE_EQ(h.pile_height, 0.01);
   const double m = 4.0 / 3.0 * M_PI * 0.005 * 0.005 * 0.005 * 700.0;
   EXPECT_NEAR(h.kinetic_energy, 0.5 * m * 4.0, 1e-15);
   EXPECT_NEAR(h.translational_kinetic_energy, 0.5 * m * 4.0, 1e-15);
   EXPECT_NEAR(h.potential_energy, m * 9.81 * (0.1 - 0.03 - 0.04), 1e-15);
-  EXPECT_NEAR(h.symmetry.ie_x, (0.02 - 0.03 + 0.05) / 3.0, 1e-17);
+  EXPECT_NEAR(h.symmetry.ie_x, (0.02 - 0.01 + 0.05) / 3.0, 1e-17);
   const OutletRatios o = outlet_ratios(s);
   EXPECT_DOUBLE_EQ(o.max_extent, 0.01);
   EXPECT_DOUBLE_EQ(o.over_max_extent, 5.0);
@@ -107,8 +113,9 @@ position = [0.05, 0.01, -0.04]
   std::vector<double> row;
   hopper_row(h, row);
   ASSERT_EQ(row.size(), kHopperSeriesColumns);
-  EXPECT_EQ(row[1], 2.0);
-  EXPECT_EQ(row[7], h.potential_energy);
+  EXPECT_EQ(row[1], 1.0);
+  EXPECT_EQ(row[3], 1.0);  // spilled
+  EXPECT_EQ(row[8], h.potential_energy);
   EXPECT_EQ(std::string(kHopperSeriesHeader).find("time,discharged,"), 0u);
 }
 
@@ -177,6 +184,74 @@ mass_per_particle = 0.0005
     hash[threads - 1] = w->state_hash();
   }
   EXPECT_EQ(hash[0], hash[1]);
+}
+
+// The scenario files of SPEC §6 as shipped: 0.5 kg of wood in every variant, granulates with
+// exactly the volumes of their sphere counterparts (the study's code got this wrong), the
+// lattice clear of the funnel (loading checks overlaps with the real geometry) and, for the
+// upright granulates, inside the funnel's top opening.
+Scenario shipped(const char* name) {
+  auto s = load_scenario(std::filesystem::path(TRIDEM_SOURCE_DIR) / "scenarios" / name);
+  EXPECT_TRUE(s.has_value()) << name << ": " << (s ? "" : s.error().message);
+  return s ? std::move(s).value() : Scenario{};
+}
+
+TEST(HopperScenarios, EqualMassAndGranulatesWithTheirSpheresVolumes) {
+  const Scenario spheres = shipped("hopper_spheres.toml");
+  const Scenario granulates = shipped("hopper_granulates.toml");
+  const Scenario spheres_n = shipped("hopper_spheres_nonuniform.toml");
+  const Scenario granulates_n = shipped("hopper_granulates_nonuniform.toml");
+  for (const Scenario* s : {&spheres, &granulates, &spheres_n, &granulates_n}) {
+    EXPECT_EQ(s->particle_count(), 1000u) << s->name;
+    // Σ ρ V over 1000 particles: round-off of the rescaling, 1e-12 relative.
+    EXPECT_NEAR(s->particle_mass(), 0.5, 0.5e-12) << s->name;
+    ASSERT_TRUE(s->hopper) << s->name;
+    EXPECT_EQ(s->hopper->top_width, 0.20);
+    EXPECT_EQ(s->hopper->outlet_width, 0.05);
+  }
+  const std::pair<const Scenario*, const Scenario*> pairs[] = {{&spheres, &granulates},
+                                                               {&spheres_n, &granulates_n}};
+  for (const auto& [sp, gr] : pairs) {
+    ASSERT_EQ(sp->bodies.size(), gr->bodies.size());
+    std::size_t distinct = 0;
+    for (std::size_t i = 0; i < sp->bodies.size(); ++i) {
+      if (sp->bodies[i].motion != Motion::free) continue;
+      const double r = sp->bodies[i].radius;
+      const double v = 4.0 / 3.0 * M_PI * r * r * r;
+      // The granulate's exact mesh volume (rescaled to v; 1e-12: round-off of the rescaling).
+      const double vg = mass_properties(gr->shapes[gr->bodies[i].shape].mesh, 1.0).volume;
+      EXPECT_NEAR(vg / v, 1.0, 1e-12) << gr->name << " particle " << i;
+      distinct += i > 2 && gr->bodies[i].shape != gr->bodies[i - 1].shape ? 1 : 0;
+    }
+    EXPECT_GT(distinct, 990u) << "every granulate its own shape";
+  }
+  // Non-uniform radii span [r, 2r] (the draw is uniform, so the extremes come close).
+  double lo = INFINITY, hi = 0;
+  for (const ScenarioBody& b : spheres_n.bodies)
+    if (b.motion == Motion::free) lo = std::min(lo, b.radius), hi = std::max(hi, b.radius);
+  EXPECT_GT(hi / lo, 1.95);
+  EXPECT_LE(hi / lo, 2.0 * (1 + 1e-12));
+  // Every lattice starts above the funnel's rim (z > 0.1333 m); the spheres' and the uniform
+  // upright granulates' fit inside the top opening (|x|, |y| < 0.1 m for every vertex). The
+  // largest non-uniform granulates need a 24 mm pitch: their outer columns spill past the funnel
+  // (the run counts them as spilled), as the scenario file says.
+  for (const Scenario* s : {&spheres, &granulates, &spheres_n, &granulates_n})
+    for (const ScenarioBody& b : s->bodies) {
+      if (b.motion != Motion::free) continue;
+      double half = 0, low = INFINITY;
+      if (b.shape_kind == ShapeKind::sphere) {
+        half = std::max(std::abs(b.position.x), std::abs(b.position.y)) + b.radius;
+        low = b.position.z - b.radius;
+      } else {
+        for (const Vec3& v : s->shapes[b.shape].mesh.vertices) {
+          const Vec3 w = rotate(b.orientation, v) + b.position;
+          half = std::max({half, std::abs(w.x), std::abs(w.y)});
+          low = std::min(low, w.z);
+        }
+      }
+      EXPECT_GT(low, 0.1333) << s->name << " " << b.name;
+      if (s != &granulates_n) EXPECT_LT(half, 0.1) << s->name << " " << b.name;
+    }
 }
 
 }  // namespace

@@ -5,10 +5,12 @@
 // Conventions. x_n is a particle's centre of mass relative to the hopper's axis along the world x
 // axis (horizontal), m_n its mass. "Below": the centre lies below the outlet plane (along the
 // hopper axis), whether the particle is still in the domain or was removed after leaving it
-// (removed bodies keep their last position). "Discharged": has been below at some step — a
-// particle that bounces back up through the outlet stays counted, so the discharge curve never
-// decreases (DischargeTracker). The symmetry metrics and the pile are over the particles still in
-// the domain; the pile is those of them below the outlet now.
+// (removed bodies keep their last position). "Discharged": went below it through the outlet, i.e.
+// its centre first reached the plane inside the funnel's footprint (DischargeTracker; a particle
+// that bounces back up stays counted, so the discharge curve never decreases). "Spilled": went
+// below it outside the footprint — it fell past the funnel (a lattice wider than the funnel's top,
+// or a particle thrown over the rim). The symmetry metrics and the pile are over the particles
+// still in the domain; the pile is those of them below the outlet now.
 #pragma once
 
 #include <cstddef>
@@ -33,14 +35,15 @@ struct SymmetryMetrics {
 SymmetryMetrics symmetry_metrics(std::span<const double> x, std::span<const double> mass);
 
 struct HopperMetrics {
-  double time = 0;               // s
-  std::size_t particles = 0;     // free bodies of the scenario
-  std::size_t in_domain = 0;     // of them still active
-  std::size_t removed = 0;       // left the domain (and were removed)
-  std::size_t discharged = 0;    // have been below the outlet (DischargeTracker), else below now
-  std::size_t below_outlet = 0;  // below the outlet plane now, active or removed
-  double discharged_fraction = 0;
-  SymmetryMetrics symmetry;  // over the active particles
+  double time = 0;                 // s
+  std::size_t particles = 0;       // free bodies of the scenario
+  std::size_t in_domain = 0;       // of them still active
+  std::size_t removed = 0;         // left the domain (and were removed)
+  std::size_t discharged = 0;      // through the outlet (DischargeTracker), else below it now
+  std::size_t spilled = 0;         // past the funnel, outside the outlet
+  std::size_t below_outlet = 0;    // below the outlet plane now, active or removed
+  double discharged_fraction = 0;  // discharged / particles
+  SymmetryMetrics symmetry;        // over the active particles
   // The pile (active discharged particles): extent of their centres, m. Height along the hopper
   // axis, width along x: max − min of the centres (0 for fewer than two particles).
   std::size_t pile_particles = 0;
@@ -55,7 +58,8 @@ struct HopperMetrics {
 class DischargeTracker {
  public:
   void update(const Scenario& scenario, const World& world);
-  // Per body id: 1 once the body's centre has been below the outlet plane.
+  // Per body id: 0 while its centre has stayed above the outlet plane, then 1 if it first went
+  // below it through the outlet, 2 if outside the funnel's footprint.
   std::vector<std::uint8_t>& passed() { return passed_; }
   const std::vector<std::uint8_t>& passed() const { return passed_; }
 
@@ -80,9 +84,9 @@ OutletRatios outlet_ratios(const Scenario& scenario);
 // The CSV series a hopper run writes (discharge curve and energy budget), one row per call of
 // hopper_row: the header and the row's values in its order.
 inline constexpr const char* kHopperSeriesHeader =
-    "time,discharged,discharged_fraction,removed,kinetic_energy,translational_kinetic_energy,"
-    "dissipated_energy,potential_energy";
-inline constexpr std::size_t kHopperSeriesColumns = 8;
+    "time,discharged,discharged_fraction,spilled,removed,kinetic_energy,"
+    "translational_kinetic_energy,dissipated_energy,potential_energy";
+inline constexpr std::size_t kHopperSeriesColumns = 9;
 void hopper_row(const HopperMetrics& m, std::vector<double>& out);
 
 }  // namespace tridem
