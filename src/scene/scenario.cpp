@@ -1226,7 +1226,9 @@ Vec3 compact_pitch(const Scenario& s, const std::vector<Particle>& particles,
 }
 
 // The rotation that turns a mesh particle's longest extent (its two vertices farthest apart,
-// the first such pair in vertex order) onto +z: `upright = true`.
+// the first such pair in vertex order) onto +z, then about z so that its footprint's bounding
+// square is smallest (the larger of its x and y extents, over 1-degree turns): `upright = true`,
+// so that a lattice of elongated granulates is as narrow as they allow.
 Quat upright_turn(const Scenario& s, const Particle& q) {
   if (q.kind == ShapeKind::sphere) return Quat{};
   const std::vector<Vec3>& v = s.shapes[q.shape].mesh.vertices;
@@ -1237,11 +1239,26 @@ Quat upright_turn(const Scenario& s, const Particle& q) {
       if (norm2(v[j] - v[i]) > best) best = norm2(v[j] - v[i]), d = v[j] - v[i];
   d = normalized(d);
   if (d.z < 0) d = -1.0 * d;
-  // Shortest arc from d to z: axis d × z, angle acos(d·z).
+  // Shortest arc from d to z: axis d × z, angle atan2(|d × z|, d·z).
   const Vec3 axis = cross(d, Vec3{0, 0, 1});
   const double sin_angle = norm(axis);
-  if (!(sin_angle > 1e-12)) return Quat{};
-  return Quat::from_axis_angle(axis / sin_angle, std::atan2(sin_angle, d.z));
+  const Quat stand = sin_angle > 1e-12
+                         ? Quat::from_axis_angle(axis / sin_angle, std::atan2(sin_angle, d.z))
+                         : Quat{};
+  Quat chosen = stand;
+  double narrowest = INFINITY;
+  for (int deg = 0; deg < 90; ++deg) {  // the bounding square repeats every 90 degrees
+    const Quat turn = Quat::from_axis_angle({0, 0, 1}, deg * std::numbers::pi / 180.0) * stand;
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (const Vec3& p : v) {
+      const Vec3 w = rotate(turn, p);
+      lo[0] = std::min(lo[0], w.x), hi[0] = std::max(hi[0], w.x);
+      lo[1] = std::min(lo[1], w.y), hi[1] = std::max(hi[1], w.y);
+    }
+    const double side = std::max(hi[0] - lo[0], hi[1] - lo[1]);
+    if (side < narrowest) narrowest = side, chosen = turn;
+  }
+  return chosen;
 }
 
 void read_lattices(Reader& root, Scenario& s, const Context& ctx, Names& names) {
