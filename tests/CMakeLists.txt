@@ -54,6 +54,10 @@ if(TRIDEM_BUILD_APPS)
                    $<TARGET_FILE:tridem_cli> ${CMAKE_CURRENT_BINARY_DIR}/cli_run_work
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.run_command PROPERTIES TIMEOUT 600)
+  add_test(NAME cli.study_command
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_study_command.py
+                   $<TARGET_FILE:tridem_cli> ${CMAKE_CURRENT_BINARY_DIR}/cli_study_work)
+  set_tests_properties(cli.study_command PROPERTIES TIMEOUT 900)
 endif()
 
 # An outside CMake project finds the installed library and links tridem::tridem.
@@ -74,6 +78,6 @@ add_test(NAME format.clang_format
 
 # Under TRIDEM_SANITIZE the tool's own runs must not fail on fontconfig's process-wide caches.
 if(TRIDEM_SANITIZE AND TRIDEM_BUILD_APPS)
-  set_tests_properties(cli.mesh_commands cli.run_command PROPERTIES
+  set_tests_properties(cli.mesh_commands cli.run_command cli.study_command PROPERTIES
     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
 endif()

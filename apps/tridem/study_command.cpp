@@ -126,7 +126,8 @@ struct Record {
   std::string status;  // the run's (at_rest, end_time, step_error, ...)
   bool finished = false;
   double metric[kMetrics] = {};
-  double discharged_fraction = 0, outlet_over_extent = 0, pile_height = 0, pile_width = 0;
+  double discharged_fraction = 0, spilled_fraction = 0, outlet_over_extent = 0;
+  double pile_height = 0, pile_width = 0;
   double simulated_time = 0, wall_time = 0;
   std::size_t particles = 0, removed = 0;
   std::vector<double> x;
@@ -168,6 +169,9 @@ Record read_record(const fs::path& dir) {
     const nlohmann::json& h = j["hopper"];
     for (int k = 0; k < kMetrics; ++k) r.metric[k] = h["symmetry"].value(kMetricNames[k], 0.0);
     r.discharged_fraction = h.value("discharged_fraction", 0.0);
+    const double n =
+        static_cast<double>(std::max<std::size_t>(1, h.value("particles", std::size_t{1})));
+    r.spilled_fraction = static_cast<double>(h.value("spilled", std::size_t{0})) / n;
     r.outlet_over_extent = h.value("outlet_over_max_extent", 0.0);
     r.pile_height = h.value("pile_height", 0.0);
     r.pile_width = h.value("pile_width", 0.0);
@@ -213,7 +217,7 @@ struct Row {
   std::size_t failed = 0;      // runs that stopped with trouble
   std::size_t jammed = 0;      // at rest with particles left in the hopper
   std::size_t unfinished = 0;  // hit the time limit still discharging
-  Stat metric[kMetrics], discharged, removed, outlet, height, width, sim_time, wall_time;
+  Stat metric[kMetrics], discharged, spilled, removed, outlet, height, width, sim_time, wall_time;
 };
 
 Row summarise(const Variant& v, std::vector<Record> runs, std::size_t failed) {
@@ -229,6 +233,7 @@ Row summarise(const Variant& v, std::vector<Record> runs, std::size_t failed) {
   for (int k = 0; k < kMetrics; ++k)
     row.metric[k] = column([k](const Record& r) { return r.metric[k]; });
   row.discharged = column([](const Record& r) { return r.discharged_fraction; });
+  row.spilled = column([](const Record& r) { return r.spilled_fraction; });
   row.removed = column([](const Record& r) {
     return r.particles > 0 ? static_cast<double>(r.removed) / static_cast<double>(r.particles)
                            : 0.0;
@@ -239,8 +244,10 @@ Row summarise(const Variant& v, std::vector<Record> runs, std::size_t failed) {
   row.sim_time = column([](const Record& r) { return r.simulated_time; });
   row.wall_time = column([](const Record& r) { return r.wall_time; });
   for (const Record& r : row.runs) {
-    if (r.discharged_fraction < 1.0 && r.status == "at_rest") ++row.jammed;
-    if (r.discharged_fraction < 1.0 && r.status == "end_time") ++row.unfinished;
+    // Particles neither through the outlet nor spilled are still in the hopper.
+    const bool retained = r.discharged_fraction + r.spilled_fraction < 1.0 - 1e-12;
+    if (retained && r.status == "at_rest") ++row.jammed;
+    if (retained && r.status == "end_time") ++row.unfinished;
   }
   return row;
 }
@@ -251,7 +258,8 @@ Row summarise(const Variant& v, std::vector<Record> runs, std::size_t failed) {
 const char* kCsvHeader =
     "variant,table,runs,failed,jammed,unfinished,particles,"
     "IEx,IEx_spread,IEm,IEm_spread,Mx,Mx_spread,Mm,Mm_spread,Varx,Varx_spread,Varm,Varm_spread,"
-    "discharged_fraction,discharged_fraction_spread,removed_fraction,removed_fraction_spread,"
+    "discharged_fraction,discharged_fraction_spread,spilled_fraction,spilled_fraction_spread,"
+    "removed_fraction,removed_fraction_spread,"
     "outlet_over_longest_extent,"
     "pile_height,pile_height_spread,pile_width,pile_width_spread,simulated_time,"
     "simulated_time_spread,study_IEx,study_IEm,study_Mx,study_Mm,study_Varx,study_Varm,"
@@ -266,6 +274,7 @@ std::string csv_table(const std::vector<Row>& rows) {
     auto both = [&](const Stat& st) { out += fmt::format(",{:.17g},{:.17g}", st.mean, st.spread); };
     for (int k = 0; k < kMetrics; ++k) both(r.metric[k]);
     both(r.discharged);
+    both(r.spilled);
     both(r.removed);
     out += fmt::format(",{:.17g}", r.outlet.mean);
     both(r.height);
@@ -318,14 +327,15 @@ std::string md_report(const std::vector<Row>& rows, const StudyOptions& o, int p
   out += "## Table 3.2 — tridem\n\n" + md_table(rows, 2, true) + "\n";
   out += "## Table 3.2 — the study\n\n" + md_table(rows, 2, false) + "\n";
   out +=
-      "## Discharge and piles\n\n| Type | runs | discharged | left the domain | jammed | outlet / "
+      "## Discharge and piles\n\n| Type | runs | discharged | spilled | left the domain | jammed | "
+      "outlet / "
       "longest extent | pile height [m] | pile width [m] | simulated time [s] | wall time [s] "
-      "|\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+      "|\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const Row& r : rows) {
     out += fmt::format(
-        "| {} | {}{} | {} | {} | {} | {:.2f} | {} | {} | {} | {} |\n", r.variant->name,
+        "| {} | {}{} | {} | {} | {} | {} | {:.2f} | {} | {} | {} | {} |\n", r.variant->name,
         r.runs.size(), r.failed ? fmt::format(" (+{} failed)", r.failed) : "", pm(r.discharged, 3),
-        pm(r.removed, 3),
+        pm(r.spilled, 3), pm(r.removed, 3),
         r.jammed + r.unfinished == 0
             ? std::string("0")
             : fmt::format("{} at rest, {} at the time limit", r.jammed, r.unfinished),
@@ -334,7 +344,9 @@ std::string md_report(const std::vector<Row>& rows, const StudyOptions& o, int p
   out +=
       "\n\"jammed\": at rest with particles left in the hopper (an arch over the outlet: a result, "
       "SPEC §6). \"discharged\": the fraction of particles whose centre has passed the outlet "
-      "plane. \"left the domain\": the fraction removed after rolling or bouncing off the 0.32 m "
+      "plane through the outlet; \"spilled\": past the funnel, outside the outlet (a lattice wider "
+      "than the funnel's top drops its outer columns beside it). \"left the domain\": the fraction "
+      "removed after rolling or bouncing off the 0.32 m "
       "floor. Outlet / longest extent: the 50 mm outlet over the largest particle's longest "
       "extent (its diameter, or the longest distance between two of its vertices). Pile: the "
       "extent of the centres below the outlet.\n\n"

@@ -1,0 +1,125 @@
+#!/usr/bin/env python3
+"""`tridem study symmetry` as a user runs it: tables, pictures, mirror symmetry of the uniform
+sphere lattice, the same table on 1 and 2 threads, reuse of finished runs, errors.
+
+Usage: test_study_command.py TRIDEM_BINARY WORK_DIR
+Prints 'N passed, N failed'; exits non-zero on a failure.
+"""
+import csv
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+tridem, work = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
+shutil.rmtree(work, ignore_errors=True)
+os.makedirs(work)
+os.chdir(work)
+passed = failed = 0
+
+
+def run(*args, timeout=600):
+    return subprocess.run([tridem, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def check(name, ok, detail=""):
+    global passed, failed
+    if ok:
+        passed += 1
+    else:
+        failed += 1
+        print(f"FAIL {name}: {detail}")
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def is_png(path):
+    return os.path.exists(path) and open(path, "rb").read(8) == PNG
+
+
+# --- the uniform sphere lattice of --quick: mirror-symmetric to round-off (SPEC §5, §6) ----------
+r = run("study", "symmetry", "--quick", "--variants", "sphere", "--out", "quick")
+check("quick sphere: exit 0", r.returncode == 0, r.stderr[-2000:])
+q = rows("quick/symmetry.csv") if os.path.exists("quick/symmetry.csv") else []
+check("quick sphere: one row, 64 particles", len(q) == 1 and q[0]["particles"] == "64", q)
+if q:
+    # 64 centres of |x| < 0.2 m summed: round-off below 64 * 0.2 * 2^-53 ~ 1.4e-15 m.
+    check("quick sphere: |IEx|, |IEm| at round-off",
+          abs(float(q[0]["IEx"])) < 1.5e-15 and abs(float(q[0]["IEm"])) < 1.5e-15, q[0])
+    check("quick sphere: study's values beside ours", float(q[0]["study_Mx"]) == 0.064117, q[0])
+    check("quick sphere: deterministic variant runs once", q[0]["runs"] == "1", q[0]["runs"])
+xs = [float(line.split(",")[0]) for line in open("quick/sphere/run/final_x.csv").read().split()[1:]]
+check("quick sphere: the x positions are mirror images",
+      sorted(xs) == sorted(-x for x in xs) and len(xs) > 0, xs[:6])
+
+# --- a tiny study of two variants on 1 and 2 threads: the same table ----------------------------
+tiny = ["study", "symmetry", "--particles", "8", "--seeds", "2", "--end-time", "0.4",
+        "--variants", "sphere,triangle_nonuniform"]
+r1 = run(*tiny, "--threads", "1", "--out", "t1")
+r2 = run(*tiny, "--threads", "2", "--out", "t2")
+check("tiny: exit 0", r1.returncode == 0 and r2.returncode == 0, r1.stderr[-2000:] + r2.stderr[-2000:])
+a = rows("t1/symmetry.csv") if os.path.exists("t1/symmetry.csv") else []
+b = rows("t2/symmetry.csv") if os.path.exists("t2/symmetry.csv") else []
+strip = lambda t: [{k: v for k, v in row.items() if not k.startswith("wall_time")} for row in t]
+check("tiny: two rows, the study's order", [x["variant"] for x in a] == ["Sphere", "*Triangle"], a)
+check("tiny: same table on 1 and 2 threads", strip(a) == strip(b) and a, (strip(a), strip(b)))
+check("tiny: two seeds for the random variant", a and a[1]["runs"] == "2", a)
+md = open("t1/symmetry.md").read() if os.path.exists("t1/symmetry.md") else ""
+check("tiny: symmetry.md has both tables and the published values",
+      "## Table 3.1 — tridem" in md and "## Table 3.1 — the study" in md
+      and "-0.006890" in md and "Why our numbers differ" in md, md[:300])
+check("tiny: pictures", is_png("t1/piles.png") and is_png("t1/histograms.png"))
+for d in ["t1/sphere/run", "t1/triangle_nonuniform/seed1", "t1/triangle_nonuniform/seed2"]:
+    s = json.load(open(d + "/summary.json")) if os.path.exists(d + "/summary.json") else {}
+    check(f"tiny: {d} has its outputs", s.get("hopper") and os.path.exists(d + "/hopper.csv")
+          and os.path.exists(d + "/snapshot.pvd") and is_png(d + "/final.png"), d)
+check("tiny: the two seeds differ", open("t1/triangle_nonuniform/seed1/final_x.csv").read()
+      != open("t1/triangle_nonuniform/seed2/final_x.csv").read())
+
+# Run again: finished runs are reused, the table is the same.
+r = run(*tiny, "--threads", "1", "--out", "t1")
+check("rerun: reuses the finished runs", r.returncode == 0 and r.stderr.count("reused") == 3,
+      r.stderr[-1000:])
+check("rerun: same table", strip(rows("t1/symmetry.csv")) == strip(a))
+
+# Interrupted: SIGINT during a run leaves its checkpoint; the same command continues from it
+# and ends with the table a straight study gives.
+one = ["study", "symmetry", "--particles", "8", "--seeds", "1", "--end-time", "1.0", "--threads",
+       "1", "--variants", "triangle_nonuniform"]
+p = subprocess.Popen([tridem, *one, "--out", "int"],
+                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+deadline = time.time() + 120
+while time.time() < deadline and not os.path.exists("int/triangle_nonuniform/seed1/snapshot.pvd"):
+    time.sleep(0.2)
+time.sleep(1.0)
+p.send_signal(signal.SIGINT)
+out, err = p.communicate(timeout=120)
+check("interrupted: exit 130 and says how to continue", p.returncode == 130
+      and "run the same command again" in err, (p.returncode, err[-500:]))
+r = run(*one, "--out", "int")
+s = run(*one, "--out", "straight")
+check("interrupted: resumes from the checkpoint", r.returncode == 0 and "resumed from" in r.stderr,
+      r.stderr[-1000:])
+check("interrupted: same table as a straight study", s.returncode == 0
+      and strip(rows("int/symmetry.csv")) == strip(rows("straight/symmetry.csv")))
+
+# --- errors --------------------------------------------------------------------------------------
+r = run("study", "symmetry", "--variants", "cubes", "--out", "e")
+check("unknown variant named", r.returncode == 1 and "unknown variant 'cubes'" in r.stderr
+      and "triangle60" in r.stderr, r.stderr)
+r = run("study", "symmetry", "--seeds", "0", "--out", "e")
+check("--seeds 0 refused", r.returncode != 0 and "seeds" in r.stderr, r.stderr)
+r = run("study", "symmetry", "--particles", "-5", "--out", "e")
+check("--particles -5 refused", r.returncode != 0 and "particles" in r.stderr, r.stderr)
+
+print(f"{passed} passed, {failed} failed")
+sys.exit(1 if failed else 0)
