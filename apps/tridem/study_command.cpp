@@ -116,7 +116,7 @@ struct StudyOptions {
 };
 
 // --quick: fewer particles of the same size, and a shorter time limit.
-constexpr int kQuickParticles = 64;
+constexpr int kQuickParticles = 27;
 constexpr double kQuickEndTime = 3.0;
 
 // ---------------------------------------------------------------------------------------------
@@ -355,7 +355,10 @@ std::string md_report(const std::vector<Row>& rows, const StudyOptions& o, int p
       "(`snapshot.pvd`), `hopper.csv` (discharge curve and energy budget) and `summary.json`.\n\n"
       "Why our numbers differ from the study's: our particles have friction (μ = 0.5, rolling "
       "friction 0.05 for spheres) where the study's hopper runs had none, so arches and jams are "
-      "possible and piles are narrower; gravity is 9.81 m/s² (the study's code ran at about 10 "
+      "possible (1000 uniform spheres jam the 4.5-diameter outlet), and spheres that bounce onto "
+      "the 0.32 m floor mostly roll off it (\"left the domain\"), so the sphere rows describe "
+      "the few that stay on it, while granulates stay where they land; gravity is 9.81 m/s² (the "
+      "study's code ran at about 10 "
       "g); our granulates have exactly the volumes of their spheres (the study's code gave them "
       "about 35 % of it); Mm and Varm follow the formulas as written (see above); and the "
       "granulates start upright on a compact lattice so that 10 × 10 of them fit the funnel's "

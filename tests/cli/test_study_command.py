@@ -50,9 +50,9 @@ def is_png(path):
 r = run("study", "symmetry", "--quick", "--variants", "sphere", "--out", "quick")
 check("quick sphere: exit 0", r.returncode == 0, r.stderr[-2000:])
 q = rows("quick/symmetry.csv") if os.path.exists("quick/symmetry.csv") else []
-check("quick sphere: one row, 64 particles", len(q) == 1 and q[0]["particles"] == "64", q)
+check("quick sphere: one row, 27 particles", len(q) == 1 and q[0]["particles"] == "27", q)
 if q:
-    # 64 centres of |x| < 0.2 m summed: round-off below 64 * 0.2 * 2^-53 ~ 1.4e-15 m.
+    # 27 centres of |x| < 0.2 m summed: round-off below 27 * 0.2 * 2^-53 ~ 6e-16 m.
     check("quick sphere: |IEx|, |IEm| at round-off",
           abs(float(q[0]["IEx"])) < 1.5e-15 and abs(float(q[0]["IEm"])) < 1.5e-15, q[0])
     check("quick sphere: study's values beside ours", float(q[0]["study_Mx"]) == 0.064117, q[0])
