@@ -1,6 +1,7 @@
 // Whole-step benchmark: N granulates of T triangles (default 1000 x 20) dropped from a lattice
 // into a box of fixed plates, stepped for a while; prints time per step, particle-steps per second,
-// the stage profile and the fraction of triangle pairs pruned before the exact kernel.
+// the stage profile, the fraction of triangle pairs pruned before the exact kernel and the final
+// state hash (World::state_hash: equal hashes, the same simulation bit for bit).
 //
 //   build/bench/settle_bench [particles=1000] [triangles=20] [steps=2000] [threads=0]
 //                            [spheres=0 (1: spheres of the same volume instead)]
@@ -103,5 +104,6 @@ int main(int argc, char** argv) {
       100 * prof.broad_phase / prof.total(), 100 * prof.narrow_phase / prof.total(),
       100 * prof.contact_update / prof.total(), 100 * prof.forces / prof.total(),
       100 * prof.integration / prof.total());
+  std::printf("state hash           %016llx\n", static_cast<unsigned long long>(w.state_hash()));
   return 0;
 }
