@@ -45,6 +45,9 @@ struct MeshShape {
   Bvh principal_bvh;
   TriangleMesh source_mesh;  // the mesh as given: body frame of an obstacle
   Bvh source_bvh;
+  // The triangles' boxes in the body frame, by triangle id: the boxes the trees hold, computed
+  // the same way (bounds of the triangle), for the brute-force search of small meshes.
+  std::vector<Aabb> principal_boxes, source_boxes;
   MassProperties unit;           // at density 1, in the source frame (solids only)
   Quat principal_rotation;       // source -> principal frame rotation (columns of principal_axes)
   double bounding_radius = 0.0;  // max |vertex| in the principal frame
@@ -67,6 +70,10 @@ struct ThreadScratch {
   NarrowPhaseScratch narrow;
   std::vector<std::uint32_t> triangles;
   std::vector<TrianglePair> triangle_pairs;
+  // Mesh–mesh candidate search: the scanned triangles that reach the other body's box (id, grown
+  // world box, that box in the other body's frame) and the other body's triangles they may reach.
+  std::vector<std::uint32_t> scan_hits, tree_hits;
+  std::vector<Aabb> scan_boxes, scan_local;
   std::vector<PreviousPatch> previous;
   std::vector<PatchOut> out;
   std::vector<PatchGeometry> pair_out;
@@ -93,6 +100,17 @@ bool is_convex(const TriangleMesh& m) {
   }
   return true;
 }
+
+// Each triangle's box, by triangle id, as Bvh::build computes it.
+std::vector<Aabb> local_boxes(const TriangleMesh& m) {
+  std::vector<Aabb> boxes(m.triangle_count());
+  for (std::size_t t = 0; t < boxes.size(); ++t) boxes[t] = bounds(m.triangle(t));
+  return boxes;
+}
+
+// Up to this many triangles in the queried mesh, the mesh–mesh candidate search tests boxes
+// directly instead of querying the tree (the same pairs: see narrow_pair).
+constexpr std::size_t kBruteForceTriangles = 64;
 
 // FNV-1a over raw bytes: a stable state hash for determinism tests.
 struct Hasher {
@@ -172,6 +190,10 @@ struct World::Impl {
   const Bvh& body_bvh(BodyId id) const {
     const MeshShape& s = shapes[body_shape[id]];
     return motions[id] == Motion::free ? s.principal_bvh : s.source_bvh;
+  }
+  const std::vector<Aabb>& body_local_boxes(BodyId id) const {
+    const MeshShape& s = shapes[body_shape[id]];
+    return motions[id] == Motion::free ? s.principal_boxes : s.source_boxes;
   }
   void update_mesh_world(BodyId id) {
     const TriangleMesh& m = body_mesh(id);
@@ -264,6 +286,7 @@ Result<ShapeId> World::add_mesh_shape(const TriangleMesh& mesh, std::string_view
   }
   s.source_mesh = mesh;
   s.source_bvh = Bvh::build(mesh);
+  s.source_boxes = local_boxes(mesh);
   if (s.solid) {
     s.unit = mass_properties(mesh, 1.0);
     const Mat3 p = s.unit.principal_axes;  // columns: principal axes in the source frame
@@ -274,6 +297,7 @@ Result<ShapeId> World::add_mesh_shape(const TriangleMesh& mesh, std::string_view
       s.bounding_radius = std::max(s.bounding_radius, norm(v));
     }
     s.principal_bvh = Bvh::build(s.principal);
+    s.principal_boxes = local_boxes(s.principal);
     s.convex = is_convex(mesh);
   }
   impl_->shapes.push_back(std::move(s));
@@ -578,21 +602,61 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     const Vec3 tt = -(rt * states[tree].position);
     ts.triangle_pairs.clear();
     const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
+    // A pair (s, t) is a candidate when s's box grown by the margin, sbox, overlaps the tree
+    // body's grown box, t's box in the tree's frame overlaps sbox carried into that frame (the
+    // tree query), and t's world box overlaps sbox.
+    ts.scan_hits.clear();
+    ts.scan_boxes.clear();
+    ts.scan_local.clear();
+    Aabb reach = empty_aabb();  // the union of the sboxes that pass the first test
     for (std::uint32_t s = 0; s < ws.triangle_boxes.size(); ++s) {
       const Aabb sbox = grown(ws.triangle_boxes[s], box_margin);
       if (!overlaps(sbox, tree_box)) continue;
-      ts.triangles.clear();
-      body_bvh(tree).query(transformed(sbox, rt, tt), ts.triangles);
-      for (std::uint32_t t : ts.triangles) {
-        if (!overlaps(sbox, wt.triangle_boxes[t])) continue;
-        ts.triangle_pairs.push_back(scan_a ? TrianglePair{s, t} : TrianglePair{t, s});
-      }
+      ts.scan_hits.push_back(s);
+      ts.scan_boxes.push_back(sbox);
+      ts.scan_local.push_back(transformed(sbox, rt, tt));
+      reach = merged(reach, sbox);
     }
-    // Canonical order (a, b) whichever side was scanned.
-    std::sort(ts.triangle_pairs.begin(), ts.triangle_pairs.end(),
-              [](const TrianglePair& x, const TrianglePair& y) {
-                return x.a != y.a ? x.a < y.a : x.b < y.b;
-              });
+    const auto hits = static_cast<std::uint32_t>(ts.scan_hits.size());
+    if (hits > 0 && wt.triangle_boxes.size() <= kBruteForceTriangles) {
+      // Small tree mesh: test the boxes directly. The tree query returns exactly the triangles
+      // whose local box overlaps the query box (every node's box is the exact union of its
+      // children's, so a triangle's ancestors all overlap when it does), so these are the same
+      // pairs. Only t whose world box overlaps `reach` can overlap an sbox (reach contains each
+      // exactly). Looping over a then b gives the canonical order with no sort.
+      const std::vector<Aabb>& local = body_local_boxes(tree);
+      ts.tree_hits.clear();
+      for (std::uint32_t t = 0; t < wt.triangle_boxes.size(); ++t)
+        if (overlaps(reach, wt.triangle_boxes[t])) ts.tree_hits.push_back(t);
+      auto hit = [&](std::uint32_t i, std::uint32_t t) {
+        return overlaps(ts.scan_boxes[i], wt.triangle_boxes[t]) &&
+               overlaps(local[t], ts.scan_local[i]);
+      };
+      if (scan_a) {
+        for (std::uint32_t i = 0; i < hits; ++i)
+          for (const std::uint32_t t : ts.tree_hits)
+            if (hit(i, t)) ts.triangle_pairs.push_back({ts.scan_hits[i], t});
+      } else {
+        for (const std::uint32_t t : ts.tree_hits)
+          for (std::uint32_t i = 0; i < hits; ++i)
+            if (hit(i, t)) ts.triangle_pairs.push_back({t, ts.scan_hits[i]});
+      }
+    } else if (hits > 0) {
+      for (std::uint32_t i = 0; i < hits; ++i) {
+        const std::uint32_t s = ts.scan_hits[i];
+        ts.triangles.clear();
+        body_bvh(tree).query(ts.scan_local[i], ts.triangles);
+        for (std::uint32_t t : ts.triangles) {
+          if (!overlaps(ts.scan_boxes[i], wt.triangle_boxes[t])) continue;
+          ts.triangle_pairs.push_back(scan_a ? TrianglePair{s, t} : TrianglePair{t, s});
+        }
+      }
+      // Canonical order (a, b) whichever side was scanned.
+      std::sort(ts.triangle_pairs.begin(), ts.triangle_pairs.end(),
+                [](const TrianglePair& x, const TrianglePair& y) {
+                  return x.a != y.a ? x.a < y.a : x.b < y.b;
+                });
+    }
     ts.tested += ts.triangle_pairs.size();
     ts.culled += all_pairs - ts.triangle_pairs.size();
     mesh_mesh(view(c.a), view(c.b), ts.triangle_pairs, params, ts.previous, ts.narrow, ts.pair_out);
