@@ -799,16 +799,19 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
   // on. The full query then runs on the few pairs in range only.
   const bool boxes = have_boxes(mesh_a) && have_boxes(mesh_b);
   s.batch_keys.clear();
-  s.batch_a.clear();
-  s.batch_b.clear();
   for (const std::uint64_t key : s.keys) {
     const auto a = static_cast<std::uint32_t>(key >> 32), b = static_cast<std::uint32_t>(key);
     if (boxes && box_gap(mesh_a.triangle_boxes[a], mesh_b.triangle_boxes[b]) > range) continue;
     s.batch_keys.push_back(key);
-    s.batch_a.push_back(mesh_a.triangle(a));
-    s.batch_b.push_back(mesh_b.triangle(b));
   }
   const std::size_t batch = s.batch_keys.size();
+  s.batch_a.resize(batch);
+  s.batch_b.resize(batch);
+  for (std::size_t i = 0; i < batch; ++i) {
+    const std::uint64_t key = s.batch_keys[i];
+    s.batch_a.set(i, mesh_a.triangle(static_cast<std::uint32_t>(key >> 32)));
+    s.batch_b.set(i, mesh_b.triangle(static_cast<std::uint32_t>(key)));
+  }
   s.batch_distance.resize(batch);
   s.batch_flags.resize(batch);
   triangle_distances(s.batch_a, s.batch_b, batch, s.batch_distance.data(), s.batch_flags.data());

@@ -152,6 +152,7 @@ struct World::Impl {
   std::vector<double> particle_radii;
   std::unique_ptr<BroadPhase> broad;
   std::vector<Candidate> candidates;
+  std::vector<Candidate> obstacle_candidates, merged_candidates;  // scratch of broad_phase
 
   // Contacts: sorted by (min id, max id) of their pair, then by the narrow phase's order.
   std::vector<Contact> contacts, previous_contacts;
@@ -503,24 +504,39 @@ void World::Impl::broad_phase() {
   // against the obstacles whose box it may touch. Orientation of a pair: a sphere is always a;
   // otherwise the lower id is a.
   candidates.clear();
-  auto push = [&](BodyId i, BodyId j) {
+  obstacle_candidates.clear();
+  auto oriented = [&](BodyId i, BodyId j) {
     const bool swap = (kinds[i] == BodyKind::mesh && kinds[j] == BodyKind::sphere) ||
                       (kinds[i] == kinds[j] && j < i);
-    candidates.push_back(swap ? Candidate{j, i} : Candidate{i, j});
+    return swap ? Candidate{j, i} : Candidate{i, j};
   };
-  for (const auto& [pi, pj] : broad->pairs()) push(particles[pi], particles[pj]);
+  for (const auto& [pi, pj] : broad->pairs())
+    candidates.push_back(oriented(particles[pi], particles[pj]));
   const double reach = box_margin;
   for (BodyId o : obstacles) {
     const Aabb ob = grown(body_box(o), reach);
     for (BodyId p : particles) {
-      if (overlaps(ob, sphere_bounds(states[p].position, radii[p]))) push(p, o);
+      if (overlaps(ob, sphere_bounds(states[p].position, radii[p])))
+        obstacle_candidates.push_back(oriented(p, o));
     }
   }
-  // Sort by (min id, max id) so contacts can be matched to the previous step's by merge.
-  std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
+  // Sort by (min id, max id) so contacts can be matched to the previous step's by merge. The
+  // particle pairs come sorted (the broad phase's pairs are, and particles ascend), so only the
+  // obstacle pairs are sorted and the two lists merged. A pair of bodies appears once and its
+  // orientation is a function of the pair, so this is the order a sort of the whole list gives.
+  const auto by_key = [](const Candidate& x, const Candidate& y) {
     const auto kx = std::minmax(x.a, x.b), ky = std::minmax(y.a, y.b);
     return kx < ky;
-  });
+  };
+  if (!std::is_sorted(candidates.begin(), candidates.end(), by_key))
+    std::sort(candidates.begin(), candidates.end(), by_key);
+  if (!obstacle_candidates.empty()) {
+    std::sort(obstacle_candidates.begin(), obstacle_candidates.end(), by_key);
+    merged_candidates.resize(candidates.size() + obstacle_candidates.size());
+    std::merge(candidates.begin(), candidates.end(), obstacle_candidates.begin(),
+               obstacle_candidates.end(), merged_candidates.begin(), by_key);
+    std::swap(candidates, merged_candidates);
+  }
   stats.candidate_pairs = candidates.size();
 }
 
@@ -597,11 +613,18 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     const BodyId scan = scan_a ? c.a : c.b, tree = scan_a ? c.b : c.a;
     const MeshWorld& ws = mesh_world[scan];
     const MeshWorld& wt = mesh_world[tree];
+    const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
+    // Every sbox below lies in the scanned body's box grown by the margin (its triangles' boxes
+    // lie in the body's box, and rounding the grown bounds is monotone), so when that box misses
+    // the tree body's box there is no candidate and no patch (most Verlet-list pairs).
+    if (!overlaps(grown(ws.box, box_margin), wt.box)) {
+      ts.culled += all_pairs;
+      return;
+    }
     const Aabb tree_box = grown(wt.box, box_margin);
     const Mat3 rt = transpose(to_matrix(states[tree].orientation));
     const Vec3 tt = -(rt * states[tree].position);
     ts.triangle_pairs.clear();
-    const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
     // A pair (s, t) is a candidate when s's box grown by the margin, sbox, overlaps the tree
     // body's grown box, t's box in the tree's frame overlaps sbox carried into that frame (the
     // tree query), and t's world box overlaps sbox.

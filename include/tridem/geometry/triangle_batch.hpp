@@ -42,6 +42,18 @@ struct TriangleBatch {
       c[3 * k + 2].push_back(corners[k]->z);
     }
   }
+  void resize(std::size_t n) {
+    for (std::vector<double>& v : c) v.resize(n);
+  }
+  // Overwrites pair slot i (< size()).
+  void set(std::size_t i, const Triangle& t) {
+    const Vec3* corners[3] = {&t.a, &t.b, &t.c};
+    for (int k = 0; k < 3; ++k) {
+      c[3 * k + 0][i] = corners[k]->x;
+      c[3 * k + 1][i] = corners[k]->y;
+      c[3 * k + 2][i] = corners[k]->z;
+    }
+  }
   Triangle triangle(std::size_t i) const {
     return {{c[0][i], c[1][i], c[2][i]}, {c[3][i], c[4][i], c[5][i]}, {c[6][i], c[7][i], c[8][i]}};
   }
