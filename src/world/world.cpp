@@ -153,6 +153,7 @@ struct World::Impl {
   std::unique_ptr<BroadPhase> broad;
   std::vector<Candidate> candidates;
   std::vector<Candidate> obstacle_candidates, merged_candidates;  // scratch of broad_phase
+  std::vector<std::size_t> merge_cursor;  // scratch of narrow_phase: a read position per thread
 
   // Contacts: sorted by (min id, max id) of their pair, then by the narrow phase's order.
   std::vector<Contact> contacts, previous_contacts;
@@ -710,7 +711,8 @@ void World::Impl::narrow_phase() {
   // merge by candidate index gives the same list for any thread count.
   contacts.clear();
   patch_previous.clear();
-  std::vector<std::size_t> cursor(scratch.size(), 0);  // small: one per thread
+  std::vector<std::size_t>& cursor = merge_cursor;  // one per thread
+  cursor.assign(scratch.size(), 0);
   stats.triangle_pairs_tested = stats.triangle_pairs_culled = 0;
   for (const ThreadScratch& ts : scratch) {
     stats.triangle_pairs_tested += ts.tested;
