@@ -14,6 +14,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 
 #include "tridem/math/vec3.hpp"
 
@@ -21,6 +23,7 @@ namespace tridem {
 
 class FixedSum {
  public:
+  __extension__ using int128 = __int128;  // GCC/Clang extension, exact integer sums
   static constexpr double scale = 0x1.0p80;
   static constexpr double limit = 0x1.0p46;  // |term| bound, so 2^81 terms still fit in 2^127
 
@@ -29,7 +32,20 @@ class FixedSum {
       non_finite_ = non_finite_ || !std::isfinite(x);
       x = std::isnan(x) ? 0.0 : std::copysign(limit, x);
     }
-    sum_ += static_cast<int128>(x * scale);  // exact scaling, truncation toward zero
+    sum_ += to_fixed(x);
+  }
+  // x · 2^80 truncated toward zero, for |x| < 2^46: the same integer as
+  // static_cast<int128>(x * scale), without libgcc's slow generic conversion (__fixdfti, 10 %
+  // of a sphere hopper's step). With a = |x| 2^80 < 2^126 (exact: a power-of-two scaling),
+  // hi = trunc(a / 2^64) < 2^62 and r = a − hi 2^64 are exact (r is a's bits below 2^64, at most
+  // 53 of them), so trunc(a) = hi 2^64 + trunc(r).
+  static int128 to_fixed(double x) {
+    const double a = std::fabs(x) * scale;
+    const auto hi = static_cast<std::uint64_t>(a * 0x1.0p-64);
+    const double r = a - static_cast<double>(hi) * 0x1.0p64;
+    const auto lo = static_cast<std::uint64_t>(r);
+    const int128 v = (static_cast<int128>(hi) << 64) + static_cast<int128>(lo);
+    return x < 0 ? -v : v;
   }
   double value() const {
     if (non_finite_) return std::numeric_limits<double>::quiet_NaN();
@@ -37,7 +53,6 @@ class FixedSum {
   }
 
  private:
-  __extension__ using int128 = __int128;  // GCC/Clang extension, exact integer sums
   int128 sum_ = 0;
   bool non_finite_ = false;
 };

@@ -1,0 +1,70 @@
+// The world's fixed-point force sums (src/world/fixed_point.hpp, white box): the fast conversion
+// gives exactly the integer of the plain one, and sums are exact and order-independent.
+#include "../../src/world/fixed_point.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "tridem/math/random.hpp"
+
+namespace tridem {
+namespace {
+
+using int128 = FixedSum::int128;
+
+int128 plain(double x) { return static_cast<int128>(x * FixedSum::scale); }
+
+TEST(FixedPoint, FastConversionIsTheExactTruncation) {
+  // Every magnitude the sums see (1e-30 .. 2^46), both signs, and the edges where the split at
+  // 2^64 (in units of 2^-80: x = 2^-16) and the truncation of a fraction matter.
+  std::vector<double> xs = {0.0,
+                            -0.0,
+                            1e-300,
+                            0x1.0p-80,
+                            0x1.8p-81,
+                            0x1.0p-16,
+                            0x1.fffffffffffffp-17,
+                            0x1.0000000000001p-16,
+                            1.0,
+                            0x1.fffffffffffffp45,
+                            1e13};
+  Random rng(3);
+  for (int k = 0; k < 200000; ++k) {
+    const double mantissa = rng.uniform(1.0, 2.0);
+    const int exponent = static_cast<int>(rng.uniform(-100.0, 45.99));
+    xs.push_back(std::ldexp(mantissa, exponent));
+  }
+  for (const double x : std::vector<double>(xs)) xs.push_back(-x);
+  int wrong = 0;
+  for (const double x : xs) wrong += FixedSum::to_fixed(x) != plain(x) ? 1 : 0;
+  EXPECT_EQ(wrong, 0);
+}
+
+TEST(FixedPoint, SumsAreExactAndOrderIndependent) {
+  Random rng(4);
+  std::vector<double> terms;
+  for (int k = 0; k < 1000; ++k)
+    terms.push_back(rng.uniform(-1.0, 1.0) * std::pow(10.0, rng.uniform(-9, 3)));
+  FixedSum forward, backward, shuffled;
+  for (const double t : terms) forward.add(t);
+  for (auto it = terms.rbegin(); it != terms.rend(); ++it) backward.add(*it);
+  std::vector<double> mixed = terms;
+  std::sort(mixed.begin(), mixed.end());
+  for (const double t : mixed) shuffled.add(t);
+  EXPECT_EQ(forward.value(), backward.value());
+  EXPECT_EQ(forward.value(), shuffled.value());
+  // A term and its negation cancel exactly; a mirrored set of terms sums to the negated value.
+  FixedSum zero, neg;
+  for (const double t : terms) zero.add(t), zero.add(-t), neg.add(-t);
+  EXPECT_EQ(zero.value(), 0.0);
+  EXPECT_EQ(neg.value(), -forward.value());
+  FixedSum bad;
+  bad.add(std::nan(""));
+  EXPECT_TRUE(std::isnan(bad.value()));
+}
+
+}  // namespace
+}  // namespace tridem
