@@ -9,8 +9,6 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <optional>
 #include <string>
 #include <vector>
@@ -61,14 +59,6 @@ std::uint64_t fnv1a(const unsigned char* data, std::size_t size,
     h *= 0x100000001b3ull;
   }
   return h;
-}
-
-Result<std::string> read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{fmt::format("{}: cannot open for reading", path.string())};
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return Error{fmt::format("{}: read error", path.string())};
-  return bytes;
 }
 
 std::uint64_t hash_string(const std::string& s) {
@@ -189,7 +179,7 @@ std::string encode_checkpoint(std::uint64_t scenario_hash, const RunnerState& r,
 Result<RunnerState> decode_checkpoint(const fs::path& path, std::uint64_t scenario_hash,
                                       const std::string& scenario_name, DischargeTracker& tracker,
                                       World& world) {
-  Result<std::string> bytes = read_bytes(path);
+  Result<std::string> bytes = io_detail::read_file(path);
   if (!bytes) return bytes.error();
   const std::string& b = *bytes;
   const std::string where = path.string();
@@ -659,7 +649,7 @@ RunResult run_scenario(const RunOptions& o) {
   if (o.end_time != -1.0 && !(o.end_time > 0 && std::isfinite(o.end_time)))
     return failed(
         fmt::format("tridem run: --end-time must be a finite number > 0, got {}", o.end_time));
-  Result<std::string> bytes = read_bytes(o.file);
+  Result<std::string> bytes = io_detail::read_file(o.file);
   if (!bytes) return failed(fmt::format("tridem run: {}", bytes.error().message));
   Result<Scenario> sc = load_scenario(o.file, o.overrides);
   if (!sc) return failed(sc.error().message);

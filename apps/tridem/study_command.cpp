@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -135,11 +134,11 @@ struct Record {
   fs::path dir;
 };
 
+// A file's bytes, or nothing when it is missing or unreadable (the run then counts as not
+// finished and is run again).
 std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  Result<std::string> bytes = io_detail::read_file(p);
+  return bytes ? std::move(bytes).value() : std::string();
 }
 
 // The study's own record of a run: the overrides it ran with, and whether it finished.

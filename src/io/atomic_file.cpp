@@ -6,6 +6,8 @@
 
 #include <atomic>
 #include <cerrno>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <system_error>
 
@@ -19,6 +21,14 @@ std::string reason(int err) { return std::generic_category().message(err); }
 std::atomic<unsigned> temp_counter{0};
 
 }  // namespace
+
+Result<std::string> read_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path.string() + ": cannot open: " + reason(errno)};
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) return Error{path.string() + ": cannot read"};
+  return bytes;
+}
 
 bool write_all(int fd, std::string_view bytes, int& err) {
   while (!bytes.empty()) {

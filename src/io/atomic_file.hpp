@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 #include <string_view>
 
 #include "tridem/core/result.hpp"
@@ -13,6 +14,9 @@ namespace tridem::io_detail {
 // On failure the temporary file is removed, the destination is left as it was, and the error
 // names `path` and the reason.
 Result<void> write_file_atomic(const std::filesystem::path& path, std::string_view bytes);
+
+// The whole file's bytes; the error names `path` and the reason.
+Result<std::string> read_file(const std::filesystem::path& path);
 
 // Writes all of `bytes` to the open descriptor, retrying short writes and EINTR; false with the
 // errno in `err` on failure.

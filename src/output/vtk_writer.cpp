@@ -11,8 +11,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <set>
 #include <string_view>
@@ -359,14 +357,6 @@ bool parse_double(std::string_view s, double& v) {
   return r.ec == std::errc() && r.ptr == s.data() + s.size();
 }
 
-Result<std::string> read_whole_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path.string() + ": cannot open: " + reason(errno)};
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return Error{path.string() + ": cannot read"};
-  return bytes;
-}
-
 }  // namespace
 
 // --- VtkSeriesWriter ------------------------------------------------------------------------
@@ -465,7 +455,7 @@ Result<void> VtkSeriesWriter::resume_after(double time) {
   std::vector<Snapshot> read;
   std::error_code ec;
   if (std::filesystem::exists(pvd, ec)) {
-    auto bytes = read_whole_file(pvd);
+    auto bytes = io_detail::read_file(pvd);
     if (!bytes) return bytes.error();
     const std::string& text = *bytes;
     const auto bad = [&](std::size_t line, const std::string& what) {
@@ -591,7 +581,7 @@ Result<void> CsvSeriesWriter::truncate_after(double time) {
     if (auto ok = write_file_atomic(path_, header_ + "\n"); !ok) return ok;
     return open_append();
   }
-  auto bytes = read_whole_file(path_);
+  auto bytes = io_detail::read_file(path_);
   if (!bytes) return bytes.error();
   const std::string& text = *bytes;
   if (text.compare(0, header_.size() + 1, header_ + "\n") != 0)
