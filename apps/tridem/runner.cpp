@@ -624,12 +624,6 @@ RunResult Runner::result() const {
   if (s_.hopper) {
     r.hopper = hopper_metrics(s_, world_, &discharge_);
     r.outlet = outlet_ratios(s_);
-    const double x0 = s_.hopper->outlet_centre.x;
-    for (BodyId id = 0; id < world_.body_count(); ++id) {
-      if (!world_.active(id) || world_.motion(id) != Motion::free) continue;
-      r.final_x.push_back(world_.state(id).position.x - x0);
-      r.final_mass.push_back(world_.inertia(id).mass);
-    }
   }
   return r;
 }

@@ -40,11 +40,10 @@ struct RunResult {
   double simulated_time = 0, wall_time = 0;  // s
   std::uint64_t steps = 0;
   std::size_t particles = 0;
-  std::optional<HopperMetrics> hopper;  // the final state's, when the scenario has a hopper
+  // The final state's, when the scenario has a hopper (with the particles' x and masses).
+  std::optional<HopperMetrics> hopper;
   std::optional<OutletRatios> outlet;
-  Frame final_frame;            // for pictures
-  std::vector<double> final_x;  // active particles: x relative to the hopper axis, m
-  std::vector<double> final_mass;
+  Frame final_frame;  // for pictures
   std::uint64_t state_hash = 0;
 };
 

@@ -468,8 +468,9 @@ int run_study(const StudyOptions& o) {
       }
       if (res.code == 1 && res.status == "input_error") return 1;
       std::string xs = "x,mass\n";
-      for (std::size_t i = 0; i < res.final_x.size(); ++i)
-        xs += g17(res.final_x[i]) + "," + g17(res.final_mass[i]) + "\n";
+      if (res.hopper)
+        for (std::size_t i = 0; i < res.hopper->x.size(); ++i)
+          xs += g17(res.hopper->x[i]) + "," + g17(res.hopper->mass[i]) + "\n";
       if (auto w = io_detail::write_file_atomic(dir / "final_x.csv", xs); !w) {
         fmt::print(stderr, "tridem study: {}\n", w.error().message);
         return 1;

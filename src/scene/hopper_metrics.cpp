@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
+#include "scene_geometry.hpp"
 #include "tridem/dynamics/rigid_body.hpp"
 
 namespace tridem {
@@ -38,29 +40,41 @@ namespace {
 // halfway between the outlet's inner and outer bottom edges (half-widths a0 and b0 = a0 + t L/H);
 // a particle through the outlet has its centre inside a0, one past the outer wall outside b0.
 enum Place : std::uint8_t { above = 0, through = 1, outside = 2 };
-Place place(const Scenario& s, const Vec3& p) {
-  const Vec3 outlet = s.hopper ? s.hopper->outlet_centre : Vec3{0, 0, 0};
-  const Vec3 axis = s.hopper ? s.hopper->axis : Vec3{0, 0, 1};
-  const double along = dot(p - outlet, axis);
-  if (!(along < 0.0)) return above;
-  if (!s.hopper) return through;
-  const HopperInfo& h = *s.hopper;
-  const double a0 = 0.5 * h.outlet_width, a1 = 0.5 * h.top_width;
-  const double b0 = a0 + h.wall_thickness * std::hypot(h.height, a1 - a0) / h.height;
-  const Vec3 lateral = (p - outlet) - along * axis;
-  // The square footprint for the usual vertical hopper; a tilted one by its inscribed circle.
-  const bool vertical = axis.x == 0.0 && axis.y == 0.0;
-  const double r = vertical ? std::max(std::abs(lateral.x), std::abs(lateral.y)) : norm(lateral);
-  return r <= 0.5 * (a0 + b0) ? through : outside;
-}
+
+// The outlet plane and the footprint's edge, derived once from the scenario's hopper.
+struct Outlet {
+  Vec3 centre{0, 0, 0}, axis{0, 0, 1};
+  double edge = INFINITY;  // half-width of the footprint (no hopper: everything goes through)
+  bool vertical = true;    // axis along z: a square footprint; else its inscribed circle
+
+  explicit Outlet(const Scenario& s) {
+    if (!s.hopper) return;
+    const HopperInfo& h = *s.hopper;
+    centre = h.outlet_centre;
+    axis = h.axis;
+    const double a0 = 0.5 * h.outlet_width, a1 = 0.5 * h.top_width;
+    const double b0 = a0 + h.wall_thickness * std::hypot(h.height, a1 - a0) / h.height;
+    edge = 0.5 * (a0 + b0);
+    vertical = axis.x == 0.0 && axis.y == 0.0;
+  }
+  double along(const Vec3& p) const { return dot(p - centre, axis); }
+  Place place(const Vec3& p) const {
+    const double a = along(p);
+    if (!(a < 0.0)) return above;
+    const Vec3 lateral = (p - centre) - a * axis;
+    const double r = vertical ? std::max(std::abs(lateral.x), std::abs(lateral.y)) : norm(lateral);
+    return r <= edge ? through : outside;
+  }
+};
 }  // namespace
 
 void DischargeTracker::update(const Scenario& s, const World& w) {
+  const Outlet outlet(s);
   passed_.resize(w.body_count(), 0);
   for (std::size_t i = 0; i < passed_.size(); ++i) {
     const auto id = static_cast<BodyId>(i);
     if (!passed_[i] && w.active(id) && w.motion(id) == Motion::free)
-      passed_[i] = place(s, w.state(id).position);
+      passed_[i] = outlet.place(w.state(id).position);
   }
 }
 
@@ -69,8 +83,7 @@ HopperMetrics hopper_metrics(const Scenario& s, const World& w, const DischargeT
   m.time = w.time();
   m.dissipated_energy = w.dissipated_energy();
   const Vec3 g = w.settings().gravity;
-  const Vec3 outlet = s.hopper ? s.hopper->outlet_centre : Vec3{0, 0, 0};
-  const Vec3 axis = s.hopper ? s.hopper->axis : Vec3{0, 0, 1};
+  const Outlet outlet(s);
   std::vector<double> x, mass;
   double lo = INFINITY, hi = -INFINITY, left = INFINITY, right = -INFINITY;
   const std::size_t n = std::min(w.body_count(), s.bodies.size());
@@ -79,13 +92,13 @@ HopperMetrics hopper_metrics(const Scenario& s, const World& w, const DischargeT
     if (w.motion(id) != Motion::free) continue;
     ++m.particles;
     const BodyState& st = w.state(id);
-    const double along = dot(st.position - outlet, axis);
+    const double along = outlet.along(st.position);
     const bool below = along < 0.0;
     m.below_outlet += below ? 1 : 0;
     // The tracker's verdict (where the centre first went below the outlet plane), else now.
     const std::uint8_t seen = tracker && i < tracker->passed().size() ? tracker->passed()[i] : 0;
     const std::uint8_t where =
-        seen != above ? seen : static_cast<std::uint8_t>(place(s, st.position));
+        seen != above ? seen : static_cast<std::uint8_t>(outlet.place(st.position));
     m.discharged += where == through ? 1 : 0;
     m.spilled += where == outside ? 1 : 0;
     if (!w.active(id)) {
@@ -94,7 +107,7 @@ HopperMetrics hopper_metrics(const Scenario& s, const World& w, const DischargeT
     }
     ++m.in_domain;
     const BodyInertia& in = w.inertia(id);
-    x.push_back(st.position.x - outlet.x);
+    x.push_back(st.position.x - outlet.centre.x);
     mass.push_back(in.mass);
     const double vt = 0.5 * in.mass * norm2(st.velocity);
     m.translational_kinetic_energy += vt;
@@ -111,6 +124,8 @@ HopperMetrics hopper_metrics(const Scenario& s, const World& w, const DischargeT
   m.discharged_fraction =
       m.particles > 0 ? static_cast<double>(m.discharged) / static_cast<double>(m.particles) : 0;
   m.symmetry = symmetry_metrics(x, mass);
+  m.x = std::move(x);
+  m.mass = std::move(mass);
   if (m.pile_particles >= 2) {
     m.pile_height = hi - lo;
     m.pile_width = right - left;
@@ -129,13 +144,7 @@ OutletRatios outlet_ratios(const Scenario& s) {
     double e = 2.0 * b.radius;
     if (b.shape_kind != ShapeKind::sphere) {
       double& cached = shape_extent[b.shape];
-      if (cached < 0) {
-        const std::vector<Vec3>& v = s.shapes[b.shape].mesh.vertices;
-        double d2 = 0;
-        for (std::size_t i = 0; i < v.size(); ++i)
-          for (std::size_t j = i + 1; j < v.size(); ++j) d2 = std::max(d2, norm2(v[i] - v[j]));
-        cached = std::sqrt(d2);
-      }
+      if (cached < 0) cached = norm(scene_detail::longest_extent(s.shapes[b.shape].mesh.vertices));
       e = cached;
     }
     r.max_extent = std::max(r.max_extent, e);

@@ -1232,12 +1232,7 @@ Vec3 compact_pitch(const Scenario& s, const std::vector<Particle>& particles,
 Quat upright_turn(const Scenario& s, const Particle& q) {
   if (q.kind == ShapeKind::sphere) return Quat{};
   const std::vector<Vec3>& v = s.shapes[q.shape].mesh.vertices;
-  double best = -1.0;
-  Vec3 d{0, 0, 1};
-  for (std::size_t i = 0; i < v.size(); ++i)
-    for (std::size_t j = i + 1; j < v.size(); ++j)
-      if (norm2(v[j] - v[i]) > best) best = norm2(v[j] - v[i]), d = v[j] - v[i];
-  d = normalized(d);
+  Vec3 d = normalized(scene_detail::longest_extent(v));
   if (d.z < 0) d = -1.0 * d;
   // Shortest arc from d to z: axis d × z, angle atan2(|d × z|, d·z).
   const Vec3 axis = cross(d, Vec3{0, 0, 1});

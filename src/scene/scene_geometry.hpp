@@ -25,6 +25,18 @@ struct PosedBody {
   Aabb box{};
 };
 
+// The longest extent of a point set: the difference q − p of its two points farthest apart (the
+// first such pair in index order; zero for fewer than two points). Its length is the set's
+// diameter: a particle's longest extent (hopper metrics, upright lattices).
+inline Vec3 longest_extent(const std::vector<Vec3>& v) {
+  double best = -1.0;
+  Vec3 d{0, 0, 0};
+  for (std::size_t i = 0; i < v.size(); ++i)
+    for (std::size_t j = i + 1; j < v.size(); ++j)
+      if (norm2(v[j] - v[i]) > best) best = norm2(v[j] - v[i]), d = v[j] - v[i];
+  return d;
+}
+
 PosedBody pose_body(const Scenario& scenario, const ScenarioBody& body);
 PosedBody pose_sphere(const Vec3& centre, double radius);
 

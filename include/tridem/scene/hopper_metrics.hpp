@@ -44,6 +44,8 @@ struct HopperMetrics {
   std::size_t below_outlet = 0;    // below the outlet plane now, active or removed
   double discharged_fraction = 0;  // discharged / particles
   SymmetryMetrics symmetry;        // over the active particles
+  // Their x relative to the axis [m] and masses [kg], in body order: what `symmetry` is of.
+  std::vector<double> x, mass;
   // The pile (active discharged particles): extent of their centres, m. Height along the hopper
   // axis, width along x: max − min of the centres (0 for fewer than two particles).
   std::size_t pile_particles = 0;
