@@ -12,25 +12,11 @@ import subprocess
 import sys
 import time
 
-tridem, work = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
+from harness import Harness
+
+harness = Harness(sys.argv[1], sys.argv[2], timeout=300)
+tridem, run, check = harness.tridem, harness.run, harness.check
 source = os.path.abspath(sys.argv[3])
-shutil.rmtree(work, ignore_errors=True)
-os.makedirs(work)
-os.chdir(work)
-passed = failed = 0
-
-
-def run(*args, timeout=300):
-    return subprocess.run([tridem, *args], capture_output=True, text=True, timeout=timeout)
-
-
-def check(name, ok, detail=""):
-    global passed, failed
-    if ok:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAIL {name}: {detail}")
 
 
 def summary(d):
@@ -334,5 +320,4 @@ r = run("check", hopper, "--set", "lattice.radius=-1")
 check("--set error names the --set", r.returncode == 1
       and "--set lattice.radius=-1: key 'lattice[0].radius': must be > 0" in r.stderr, r.stderr)
 
-print(f"{passed} passed, {failed} failed")
-sys.exit(1 if failed else 0)
+harness.finish()

@@ -14,24 +14,10 @@ import subprocess
 import sys
 import time
 
-tridem, work = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
-shutil.rmtree(work, ignore_errors=True)
-os.makedirs(work)
-os.chdir(work)
-passed = failed = 0
+from harness import Harness
 
-
-def run(*args, timeout=600):
-    return subprocess.run([tridem, *args], capture_output=True, text=True, timeout=timeout)
-
-
-def check(name, ok, detail=""):
-    global passed, failed
-    if ok:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAIL {name}: {detail}")
+harness = Harness(sys.argv[1], sys.argv[2], timeout=600)
+tridem, run, check = harness.tridem, harness.run, harness.check
 
 
 def rows(path):
@@ -121,5 +107,4 @@ check("--seeds 0 refused", r.returncode != 0 and "seeds" in r.stderr, r.stderr)
 r = run("study", "symmetry", "--particles", "-5", "--out", "e")
 check("--particles -5 refused", r.returncode != 0 and "particles" in r.stderr, r.stderr)
 
-print(f"{passed} passed, {failed} failed")
-sys.exit(1 if failed else 0)
+harness.finish()
