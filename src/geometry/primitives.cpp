@@ -164,6 +164,11 @@ Result<TriangleMesh> make_plate(double width, double depth, double thickness) {
   return weld(soup);
 }
 
+double hopper_wall_offset(const HopperParams& h) {
+  const double a0 = 0.5 * h.outlet_width, a1 = 0.5 * h.top_width;
+  return h.wall_thickness * std::hypot(h.height, a1 - a0) / h.height;
+}
+
 Result<TriangleMesh> make_hopper(const HopperParams& params) {
   const HopperParams& h = params;
   if (!positive_finite(h.top_width))
@@ -185,8 +190,7 @@ Result<TriangleMesh> make_hopper(const HopperParams& params) {
   // offset planes of adjacent walls meet on the diagonal: a mitred corner), and both rims are
   // horizontal.
   const double a0 = 0.5 * h.outlet_width, a1 = 0.5 * h.top_width, H = h.height;
-  const double L = std::hypot(H, a1 - a0);
-  const double off = h.wall_thickness * L / H;
+  const double off = hopper_wall_offset(h);
   const double b0 = a0 + off, b1 = a1 + off;
 
   // The four trapezoids of the +x side, cut at y = 0; their halves with y >= 0 (corners

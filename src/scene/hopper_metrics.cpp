@@ -6,6 +6,7 @@
 
 #include "scene_geometry.hpp"
 #include "tridem/dynamics/rigid_body.hpp"
+#include "tridem/geometry/generators.hpp"
 
 namespace tridem {
 
@@ -52,8 +53,9 @@ struct Outlet {
     const HopperInfo& h = *s.hopper;
     centre = h.outlet_centre;
     axis = h.axis;
-    const double a0 = 0.5 * h.outlet_width, a1 = 0.5 * h.top_width;
-    const double b0 = a0 + h.wall_thickness * std::hypot(h.height, a1 - a0) / h.height;
+    const double a0 = 0.5 * h.outlet_width;
+    const double b0 =
+        a0 + hopper_wall_offset({h.top_width, h.outlet_width, h.height, h.wall_thickness});
     edge = 0.5 * (a0 + b0);
     vertical = axis.x == 0.0 && axis.y == 0.0;
   }

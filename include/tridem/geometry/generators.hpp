@@ -55,6 +55,10 @@ struct HopperParams {
 };
 Result<TriangleMesh> make_hopper(const HopperParams& params);
 
+// How much the wall widens the hopper's horizontal half-width: t L / H, L the slant length
+// sqrt(H² + (a1 − a0)²); the outer surface has half-widths a0 + it (outlet) and a1 + it (top).
+double hopper_wall_offset(const HopperParams& params);
+
 // A floor plate: a box of width (x) by depth (y) by thickness (z), centred on the z axis, its top
 // face in the plane z = 0. Triangulated like the hopper, mirror-symmetrically about x = 0 and
 // y = 0 with no triangle straddling them (32 triangles: each face cut into quarters).
