@@ -45,6 +45,7 @@ add_library(tridem_geometry STATIC
   src/geometry/mesh_validation.cpp
   src/geometry/mass_properties.cpp
   src/geometry/closest_points.cpp
+  src/geometry/convex_separation.cpp
   src/geometry/granulate.cpp
   src/geometry/primitives.cpp
   src/geometry/triangle_batch.cpp

@@ -18,6 +18,7 @@
 #include "tridem/collision/narrow_phase.hpp"
 #include "tridem/contact/contact_law.hpp"
 #include "tridem/dynamics/integrator.hpp"
+#include "tridem/geometry/convex_separation.hpp"
 #include "tridem/geometry/mesh_validation.hpp"
 
 namespace tridem {
@@ -77,7 +78,22 @@ struct ThreadScratch {
   std::vector<PreviousPatch> previous;
   std::vector<PatchOut> out;
   std::vector<PatchGeometry> pair_out;
+  // Slabs along a plane between two convex meshes (see separating_slabs): each triangle's
+  // highest (body a) or lowest (body b) n·(x − origin), by triangle id.
+  std::vector<double> vertex_height, slab_a, slab_b;
   std::size_t tested = 0, culled = 0;
+};
+
+// A plane between two meshes: normal n from a towards b and, for every triangle, its extent
+// along n. A triangle pair (s, t) is at least slab_b[t] − slab_a[s] apart (convex_separation.hpp),
+// so pairs beyond `limit` cannot be in range. `limit` is the range plus a margin, 1e-6 of the
+// range and 1e-9 of the coordinates' size, orders of magnitude above the round-off of these dot
+// products and of the kernel's distance (a few eps times the coordinates): a pair dropped here
+// is one the kernel would have put out of range, so the contacts are the same bit for bit.
+struct Slabs {
+  bool active = false;
+  double limit = 0.0;
+  double a_top = 0.0, b_bottom = 0.0;  // max over slab_a, min over slab_b
 };
 
 struct Candidate {
@@ -253,6 +269,7 @@ struct World::Impl {
   StepStatus integrate();
 
   void narrow_pair(std::uint32_t k, ThreadScratch& ts);
+  Slabs separating_slabs(const Candidate& c, ThreadScratch& ts) const;
 };
 
 // =============================================================================================
@@ -549,6 +566,47 @@ namespace {
 std::pair<BodyId, BodyId> key(BodyId a, BodyId b) { return std::minmax(a, b); }
 }  // namespace
 
+// Two convex meshes: GJK on their world vertices gives a separating plane unless they overlap
+// (then nothing is culled). Concave meshes are left out: the hull of a funnel holds what is in it.
+Slabs World::Impl::separating_slabs(const Candidate& c, ThreadScratch& ts) const {
+  Slabs out;
+  if (!shapes[body_shape[c.a]].convex || !shapes[body_shape[c.b]].convex) return out;
+  const MeshWorld& wa = mesh_world[c.a];
+  const MeshWorld& wb = mesh_world[c.b];
+  const Vec3 origin = 0.5 * (states[c.a].position + states[c.b].position);
+  // Start from the last step's contact normal (b towards a) when there is one: GJK then ends in
+  // an iteration or two.
+  const Vec3 guess = ts.previous.empty() ? states[c.b].position - states[c.a].position
+                                         : -ts.previous.front().normal;
+  const Separation sep = separate(wa.vertices, wb.vertices, origin, guess);
+  if (!(norm2(sep.normal) > 0.0)) return out;
+  const Aabb both = merged(wa.box, wb.box);
+  const double size = std::max({std::abs(both.min.x), std::abs(both.min.y), std::abs(both.min.z),
+                                std::abs(both.max.x), std::abs(both.max.y), std::abs(both.max.z)});
+  const double range = settings.contact_range;
+  out.active = true;
+  out.limit = range + 1e-6 * range + 1e-9 * size;
+  out.a_top = -inf;
+  out.b_bottom = inf;
+  auto heights = [&](const MeshWorld& w, BodyId id, bool top, std::vector<double>& slab) {
+    ts.vertex_height.resize(w.vertices.size());
+    for (std::size_t i = 0; i < w.vertices.size(); ++i)
+      ts.vertex_height[i] = dot(sep.normal, w.vertices[i] - origin);
+    const auto& tris = body_mesh(id).triangles;
+    slab.resize(tris.size());
+    for (std::size_t t = 0; t < tris.size(); ++t) {
+      const double h0 = ts.vertex_height[tris[t][0]], h1 = ts.vertex_height[tris[t][1]],
+                   h2 = ts.vertex_height[tris[t][2]];
+      slab[t] = top ? std::max({h0, h1, h2}) : std::min({h0, h1, h2});
+    }
+  };
+  heights(wa, c.a, true, ts.slab_a);
+  heights(wb, c.b, false, ts.slab_b);
+  for (const double h : ts.slab_a) out.a_top = std::max(out.a_top, h);
+  for (const double h : ts.slab_b) out.b_bottom = std::min(out.b_bottom, h);
+  return out;
+}
+
 void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   const Candidate c = candidates[k];
   const double eps = settings.contact_range;
@@ -622,6 +680,28 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
       ts.culled += all_pairs;
       return;
     }
+    // A plane between two convex meshes: no candidate when they are out of range of each other
+    // (most pairs that pass the box test), else only the triangles near the plane.
+    const Slabs slabs = separating_slabs(c, ts);
+    if (slabs.active && slabs.b_bottom - slabs.a_top > slabs.limit) {
+      ts.culled += all_pairs;
+      return;
+    }
+    // Can triangle s of the scanned body, t of the tree body, come within range?
+    const std::vector<double>& scan_slab = scan_a ? ts.slab_a : ts.slab_b;
+    const std::vector<double>& tree_slab = scan_a ? ts.slab_b : ts.slab_a;
+    auto near_plane_scan = [&](std::uint32_t s) {
+      return !slabs.active || (scan_a ? slabs.b_bottom - scan_slab[s] <= slabs.limit
+                                      : scan_slab[s] - slabs.a_top <= slabs.limit);
+    };
+    auto near_plane_tree = [&](std::uint32_t t) {
+      return !slabs.active || (scan_a ? tree_slab[t] - slabs.a_top <= slabs.limit
+                                      : slabs.b_bottom - tree_slab[t] <= slabs.limit);
+    };
+    auto slabs_meet = [&](std::uint32_t s, std::uint32_t t) {
+      return !slabs.active || (scan_a ? tree_slab[t] - scan_slab[s] <= slabs.limit
+                                      : scan_slab[s] - tree_slab[t] <= slabs.limit);
+    };
     const Aabb tree_box = grown(wt.box, box_margin);
     const Mat3 rt = transpose(to_matrix(states[tree].orientation));
     const Vec3 tt = -(rt * states[tree].position);
@@ -634,6 +714,7 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     ts.scan_local.clear();
     Aabb reach = empty_aabb();  // the union of the sboxes that pass the first test
     for (std::uint32_t s = 0; s < ws.triangle_boxes.size(); ++s) {
+      if (!near_plane_scan(s)) continue;
       const Aabb sbox = grown(ws.triangle_boxes[s], box_margin);
       if (!overlaps(sbox, tree_box)) continue;
       ts.scan_hits.push_back(s);
@@ -651,10 +732,10 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
       const std::vector<Aabb>& local = body_local_boxes(tree);
       ts.tree_hits.clear();
       for (std::uint32_t t = 0; t < wt.triangle_boxes.size(); ++t)
-        if (overlaps(reach, wt.triangle_boxes[t])) ts.tree_hits.push_back(t);
+        if (overlaps(reach, wt.triangle_boxes[t]) && near_plane_tree(t)) ts.tree_hits.push_back(t);
       auto hit = [&](std::uint32_t i, std::uint32_t t) {
         return overlaps(ts.scan_boxes[i], wt.triangle_boxes[t]) &&
-               overlaps(local[t], ts.scan_local[i]);
+               overlaps(local[t], ts.scan_local[i]) && slabs_meet(ts.scan_hits[i], t);
       };
       if (scan_a) {
         for (std::uint32_t i = 0; i < hits; ++i)
@@ -671,7 +752,7 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
         ts.triangles.clear();
         body_bvh(tree).query(ts.scan_local[i], ts.triangles);
         for (std::uint32_t t : ts.triangles) {
-          if (!overlaps(ts.scan_boxes[i], wt.triangle_boxes[t])) continue;
+          if (!overlaps(ts.scan_boxes[i], wt.triangle_boxes[t]) || !slabs_meet(s, t)) continue;
           ts.triangle_pairs.push_back(scan_a ? TrianglePair{s, t} : TrianglePair{t, s});
         }
       }
