@@ -11,3 +11,12 @@ target_link_libraries(settle_bench PRIVATE tridem::tridem)
 # The batched exact triangle kernel at every level against the scalar reference.
 add_executable(kernel_bench kernel_bench.cpp)
 target_link_libraries(kernel_bench PRIVATE tridem::tridem benchmark::benchmark)
+
+# The whole step on a scenario file (the hopper matrix of bench/hopper_matrix.sh), the same
+# steps from the same saved state on each thread count.
+add_executable(hopper_bench hopper_bench.cpp)
+target_link_libraries(hopper_bench PRIVATE tridem::tridem)
+
+# Bytes per body: spheres, copies of one shared mesh shape, meshes that are each their own shape.
+add_executable(memory_bench memory_bench.cpp)
+target_link_libraries(memory_bench PRIVATE tridem::tridem)
