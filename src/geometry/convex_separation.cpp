@@ -14,9 +14,6 @@ namespace tridem {
 namespace {
 
 constexpr int kMaxIterations = 64;
-// Stop when |v|² − v·w, the gap between the upper and the lower bound of the squared distance,
-// is below this fraction of |v|²: the distance is then known to ~5e-13 relative.
-constexpr double kTolerance = 1e-12;
 constexpr double kRoundoff = 8 * std::numeric_limits<double>::epsilon();
 
 // The simplex: up to 4 points of the Minkowski difference a − b, newest last.
@@ -138,7 +135,7 @@ Vec3 closest_tetrahedron(Simplex& s, bool& inside) {
 }  // namespace
 
 Separation separate(std::span<const Vec3> a, std::span<const Vec3> b, const Vec3& origin,
-                    const Vec3& guess) {
+                    const Vec3& guess, double enough, double tolerance) {
   Separation out;
   if (a.empty() || b.empty()) return out;
   // The point of a − b with the smallest v·x: a's point with the smallest v·p minus b's point with
@@ -173,9 +170,12 @@ Separation separate(std::span<const Vec3> a, std::span<const Vec3> b, const Vec3
   for (; it < kMaxIterations; ++it) {
     const Vec3 w = support(v);
     const double vv = norm2(v);
+    const double vw = dot(v, w);
+    // The gap along −v is v·w/|v| (w is the support point): far enough apart for the caller.
+    if (vw > 0.0 && vw * vw > enough * enough * vv) break;
     // Converged: the lower bound v·w/|v| meets the upper bound |v| to the tolerance, or to the
     // round-off of v·w (v itself carries eps·|w| of cancellation when the bodies nearly touch).
-    if (s.n > 0 && vv - dot(v, w) <= kTolerance * vv + kRoundoff * std::sqrt(vv) * norm(w)) break;
+    if (s.n > 0 && vv - vw <= tolerance * vv + kRoundoff * std::sqrt(vv) * norm(w)) break;
     bool seen = false;
     for (int i = 0; i < s.n; ++i) seen |= s.p[i] == w;
     if (seen) break;  // no progress: v is as close as these points get

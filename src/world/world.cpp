@@ -269,7 +269,15 @@ struct World::Impl {
   StepStatus integrate();
 
   void narrow_pair(std::uint32_t k, ThreadScratch& ts);
-  Slabs separating_slabs(const Candidate& c, ThreadScratch& ts) const;
+  Slabs separating_slabs(std::uint32_t k, ThreadScratch& ts);
+  // Separating planes of this step's and the last step's mesh pairs, by candidate (keys sorted
+  // as the candidates are): the next step's GJK starts from them (a cache of guesses only).
+  std::vector<std::uint64_t> plane_keys, previous_plane_keys;
+  std::vector<Vec3> plane_normals, previous_plane_normals;
+  static std::uint64_t pair_key(const Candidate& c) {
+    const auto [lo, hi] = std::minmax(c.a, c.b);
+    return (static_cast<std::uint64_t>(lo) << 32) | hi;
+  }
 };
 
 // =============================================================================================
@@ -568,24 +576,39 @@ std::pair<BodyId, BodyId> key(BodyId a, BodyId b) { return std::minmax(a, b); }
 
 // Two convex meshes: GJK on their world vertices gives a separating plane unless they overlap
 // (then nothing is culled). Concave meshes are left out: the hull of a funnel holds what is in it.
-Slabs World::Impl::separating_slabs(const Candidate& c, ThreadScratch& ts) const {
+Slabs World::Impl::separating_slabs(std::uint32_t k, ThreadScratch& ts) {
+  const Candidate c = candidates[k];
   Slabs out;
-  if (!shapes[body_shape[c.a]].convex || !shapes[body_shape[c.b]].convex) return out;
+  if (!settings.separating_planes || !shapes[body_shape[c.a]].convex ||
+      !shapes[body_shape[c.b]].convex)
+    return out;
   const MeshWorld& wa = mesh_world[c.a];
   const MeshWorld& wb = mesh_world[c.b];
   const Vec3 origin = 0.5 * (states[c.a].position + states[c.b].position);
   // Start from the last step's contact normal (b towards a) when there is one: GJK then ends in
   // an iteration or two.
-  const Vec3 guess = ts.previous.empty() ? states[c.b].position - states[c.a].position
-                                         : -ts.previous.front().normal;
-  const Separation sep = separate(wa.vertices, wb.vertices, origin, guess);
-  if (!(norm2(sep.normal) > 0.0)) return out;
+  // The guess: the plane this pair had last step (the pair's orientation is the same every
+  // step), else its last contact normal (b towards a), else the line between the centres. A
+  // good guess ends GJK in an iteration or two; any guess gives a valid plane.
+  Vec3 guess = states[c.b].position - states[c.a].position;
+  const std::uint64_t pk = pair_key(c);
+  const auto it = std::lower_bound(previous_plane_keys.begin(), previous_plane_keys.end(), pk);
+  if (it != previous_plane_keys.end() && *it == pk &&
+      norm2(previous_plane_normals[static_cast<std::size_t>(it - previous_plane_keys.begin())]) > 0)
+    guess = previous_plane_normals[static_cast<std::size_t>(it - previous_plane_keys.begin())];
+  else if (!ts.previous.empty())
+    guess = -ts.previous.front().normal;
   const Aabb both = merged(wa.box, wb.box);
   const double size = std::max({std::abs(both.min.x), std::abs(both.min.y), std::abs(both.min.z),
                                 std::abs(both.max.x), std::abs(both.max.y), std::abs(both.max.z)});
   const double range = settings.contact_range;
-  out.active = true;
   out.limit = range + 1e-6 * range + 1e-9 * size;
+  // GJK may stop as soon as the pair is known to be out of range, and need not pin the plane
+  // down further than 1e-4 of the squared distance (the slabs are then looser by ~5e-5 of it).
+  const Separation sep = separate(wa.vertices, wb.vertices, origin, guess, out.limit, 1e-4);
+  plane_normals[k] = sep.normal;
+  if (!(norm2(sep.normal) > 0.0)) return out;
+  out.active = true;
   out.a_top = -inf;
   out.b_bottom = inf;
   auto heights = [&](const MeshWorld& w, BodyId id, bool top, std::vector<double>& slab) {
@@ -682,7 +705,7 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     }
     // A plane between two convex meshes: no candidate when they are out of range of each other
     // (most pairs that pass the box test), else only the triangles near the plane.
-    const Slabs slabs = separating_slabs(c, ts);
+    const Slabs slabs = separating_slabs(k, ts);
     if (slabs.active && slabs.b_bottom - slabs.a_top > slabs.limit) {
       ts.culled += all_pairs;
       return;
@@ -781,6 +804,11 @@ void World::Impl::narrow_phase() {
     ts.tested = ts.culled = 0;
   }
   const auto n = static_cast<std::int64_t>(candidates.size());
+  std::swap(plane_keys, previous_plane_keys);
+  std::swap(plane_normals, previous_plane_normals);
+  plane_keys.resize(candidates.size());
+  plane_normals.assign(candidates.size(), Vec3{});
+  for (std::size_t k = 0; k < candidates.size(); ++k) plane_keys[k] = pair_key(candidates[k]);
 #pragma omp parallel num_threads(nt) if (n >= kParallelPairs)
   {
     ThreadScratch& ts = scratch[static_cast<std::size_t>(omp_get_thread_num())];

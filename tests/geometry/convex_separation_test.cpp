@@ -80,6 +80,19 @@ void check_pair(const TriangleMesh& a, const TriangleMesh& b, bool convex, const
     ASSERT_GT(norm2(s.normal), 0.0) << "no separation found, distance " << o.distance;
     const double tilt = 64 * std::numeric_limits<double>::epsilon() * size * size / o.distance;
     EXPECT_GE(s.gap, o.distance * (1.0 - 1e-9) - tilt - roundoff);
+    // Stopping early: once the gap exceeds `enough`, or at a loose tolerance τ on the squared
+    // distance (the gap is then at least (1 − τ) of the distance): still a lower bound.
+    const Separation early =
+        separate(a.vertices, b.vertices, origin, Vec3{1.0, 0.0, 0.0}, 0.5 * o.distance);
+    ASSERT_GT(norm2(early.normal), 0.0);
+    EXPECT_GT(early.gap, 0.5 * o.distance);
+    EXPECT_LE(early.gap, o.distance + roundoff);
+    const Separation loose = separate(a.vertices, b.vertices, origin, Vec3{1.0, 0.0, 0.0},
+                                      std::numeric_limits<double>::infinity(), 1e-4);
+    ASSERT_GT(norm2(loose.normal), 0.0);
+    EXPECT_GE(loose.gap, o.distance * (1.0 - 1e-4) - tilt - roundoff);
+    EXPECT_LE(loose.gap, o.distance + roundoff);
+    EXPECT_LE(loose.iterations, s.iterations);
   }
   if (convex && o.intersecting) {
     EXPECT_TRUE(norm2(s.normal) == 0.0 || s.gap <= roundoff);

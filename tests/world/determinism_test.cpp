@@ -66,6 +66,53 @@ TEST(Determinism, SameBitsForOneAndTwoThreads) {
   EXPECT_NE(other.state_hash(), one.state_hash());
 }
 
+// The separating-plane cull (GJK between convex meshes) only drops triangle pairs out of range:
+// with and without it, a crowd of granulates (10 and 20 triangles, random shapes, spins and
+// velocities, falling onto a floor box and into each other) evolves bit for bit the same, while
+// far fewer triangle pairs reach the exact kernel.
+TEST(Determinism, SeparatingPlanesChangeNoContact) {
+  auto scene = [](bool planes) {
+    WorldSettings s;
+    s.threads = 1;
+    s.dt = 2e-6;
+    s.separating_planes = planes;
+    s.domain = {{-0.1, -0.1, -0.05}, {0.1, 0.1, 0.3}};
+    World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
+    add_floor(w, 0.2);
+    Random rng(77);
+    for (int iz = 0; iz < 6; ++iz)
+      for (int iy = 0; iy < 5; ++iy)
+        for (int ix = 0; ix < 5; ++ix) {
+          BodyDesc d;
+          d.position = Vec3{(ix - 2) * 0.0106, (iy - 2) * 0.0106, 0.0055 + iz * 0.0106} +
+                       rng.unit_vector() * 0.0001;
+          d.orientation = Quat::from_axis_angle(rng.unit_vector(), rng.uniform(0.0, 6.28));
+          d.velocity = rng.unit_vector() * 2.0;
+          d.angular_velocity = rng.unit_vector() * 20.0;
+          const int triangles = (ix + iy + iz) % 2 == 0 ? 10 : 20;
+          auto mesh =
+              make_granulate({.radius = 0.0052, .triangles = triangles, .seed = rng.next_u64()});
+          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
+          EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
+        }
+    return w;
+  };
+  World with = scene(true), without = scene(false);
+  double tested_with = 0, tested_without = 0;
+  std::size_t max_contacts = 0;
+  for (int i = 0; i < 4000; ++i) {
+    ASSERT_TRUE(with.step().ok());
+    ASSERT_TRUE(without.step().ok());
+    tested_with += static_cast<double>(with.stats().triangle_pairs_tested);
+    tested_without += static_cast<double>(without.stats().triangle_pairs_tested);
+    max_contacts = std::max(max_contacts, with.contacts().size());
+    if (i % 100 == 99) ASSERT_EQ(with.state_hash(), without.state_hash()) << "after step " << i + 1;
+  }
+  EXPECT_GT(max_contacts, 20u);  // contacts form and break throughout (27 at most here)
+  // The cull is at work: most box-passing pairs of the crowd are out of range.
+  EXPECT_LT(tested_with, 0.7 * tested_without);
+}
+
 TEST(Determinism, MirrorSymmetricSceneStaysSymmetric) {
   // Spheres placed and launched symmetrically about x = 0 collide with each other, with their
   // mirror images and with the floor. Sphere–sphere contacts are computed with exactly

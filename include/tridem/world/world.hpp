@@ -56,6 +56,10 @@ struct WorldSettings {
   // step() reports energy_blow_up when the kinetic energy exceeds this factor times the energy
   // available at the start (kinetic + potential above the lowest body); 0 = off.
   double energy_blowup_factor = 10.0;
+  // Narrow phase: cull the triangle pairs of two convex meshes by a separating plane (GJK)
+  // before the exact kernel. It drops only pairs that are out of range, so turning it off
+  // changes the cost, never the result (tests/world/determinism_test.cpp checks the hashes).
+  bool separating_planes = true;
 };
 
 // A particle or an obstacle to add.
