@@ -81,7 +81,7 @@ struct ThreadScratch {
   // Slabs along a plane between two convex meshes (see separating_slabs): each triangle's
   // highest (body a) or lowest (body b) n·(x − origin), by triangle id.
   std::vector<double> vertex_height, slab_a, slab_b;
-  std::size_t tested = 0, culled = 0;
+  std::size_t tested = 0, culled = 0, cached = 0;
 };
 
 // A plane between two meshes: normal n from a towards b and, for every triangle, its extent
@@ -270,6 +270,20 @@ struct World::Impl {
 
   void narrow_pair(std::uint32_t k, ThreadScratch& ts);
   Slabs separating_slabs(std::uint32_t k, ThreadScratch& ts);
+  // Candidate triangles of a sphere near a fixed mesh, kept between steps (by candidate, keys in
+  // plane_keys): the tree's hits for the sphere's query box grown by cache_slack, reused while
+  // the centre has moved less than half the slack in every coordinate.
+  struct TriangleCache {
+    Vec3 centre{};
+    bool valid = false;
+    std::vector<std::uint32_t> triangles;
+  };
+  std::vector<TriangleCache> triangle_cache, previous_triangle_cache;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> previous_range;  // by candidate
+  double cache_slack = 0.0;
+  const std::vector<std::uint32_t>& cached_triangles(std::uint32_t k, const Vec3& centre,
+                                                     double radius, const Mat3& rt, const Vec3& tt,
+                                                     BodyId mesh, ThreadScratch& ts);
   // Separating planes of this step's and the last step's mesh pairs, by candidate (keys sorted
   // as the candidates are): the next step's GJK starts from them (a cache of guesses only).
   std::vector<std::uint64_t> plane_keys, previous_plane_keys;
@@ -484,6 +498,7 @@ void World::Impl::start() {
   penetration_limit =
       settings.penetration_limit > 0 ? settings.penetration_limit : eps + 0.25 * r_min;
   box_margin = eps > 0 ? eps : 0.05 * r_min;
+  cache_slack = skin > 0 ? skin : box_margin;
   scratch.resize(static_cast<std::size_t>(thread_count()));
   // The energy that can be turned into motion: kinetic plus potential above the lowest body.
   double lowest = inf;
@@ -630,16 +645,40 @@ Slabs World::Impl::separating_slabs(std::uint32_t k, ThreadScratch& ts) {
   return out;
 }
 
+const std::vector<std::uint32_t>& World::Impl::cached_triangles(std::uint32_t k, const Vec3& centre,
+                                                                double radius, const Mat3& rt,
+                                                                const Vec3& tt, BodyId mesh,
+                                                                ThreadScratch& ts) {
+  TriangleCache& cur = triangle_cache[k];
+  const auto it =
+      std::lower_bound(previous_plane_keys.begin(), previous_plane_keys.end(), plane_keys[k]);
+  if (it != previous_plane_keys.end() && *it == plane_keys[k]) {
+    TriangleCache& prev =
+        previous_triangle_cache[static_cast<std::size_t>(it - previous_plane_keys.begin())];
+    const Vec3 d = centre - prev.centre;
+    const double half = 0.5 * cache_slack;
+    if (prev.valid && std::abs(d.x) <= half && std::abs(d.y) <= half && std::abs(d.z) <= half) {
+      std::swap(cur.triangles, prev.triangles);  // each previous entry serves one candidate
+      cur.centre = prev.centre;
+      cur.valid = true;
+      ++ts.cached;
+      return cur.triangles;
+    }
+  }
+  cur.triangles.clear();
+  const Aabb wide = grown(sphere_bounds(centre, radius), box_margin + cache_slack);
+  body_bvh(mesh).query(transformed(wide, rt, tt), cur.triangles);
+  cur.centre = centre;
+  cur.valid = true;
+  return cur.triangles;
+}
+
 void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   const Candidate c = candidates[k];
   const double eps = settings.contact_range;
-  // Previous patches of this pair (previous_contacts is sorted by key).
-  const auto kk = key(c.a, c.b);
-  auto lo = std::lower_bound(
-      previous_contacts.begin(), previous_contacts.end(), kk,
-      [](const Contact& x, const std::pair<BodyId, BodyId>& v) { return key(x.a, x.b) < v; });
-  auto hi = lo;
-  while (hi != previous_contacts.end() && key(hi->a, hi->b) == kk) ++hi;
+  // Previous patches of this pair (found for every candidate at once in narrow_phase).
+  const auto lo = previous_contacts.begin() + previous_range[k].first;
+  const auto hi = previous_contacts.begin() + previous_range[k].second;
   ts.previous.clear();
   const BodyState& sa = states[c.a];
   const BodyState& sb = states[c.b];
@@ -676,12 +715,25 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     const Mat3 rt = transpose(to_matrix(sb.orientation));
     const Aabb local = transformed(box, rt, -(rt * sb.position));
     ts.triangles.clear();
-    body_bvh(c.b).query(local, ts.triangles);
-    // Keep those whose world box really overlaps (the local box is conservative).
     const MeshWorld& mw = mesh_world[c.b];
     std::size_t kept = 0;
-    for (std::uint32_t t : ts.triangles)
-      if (overlaps(mw.triangle_boxes[t], box)) ts.triangles[kept++] = t;
+    if (motions[c.b] == Motion::fixed && settings.triangle_cache) {
+      // A fixed mesh: the tree hits of a box grown by the slack, kept while the sphere stays
+      // within half of it. The current query box lies inside that box (with room to spare for
+      // round-off), so the hits whose boxes overlap the current query are the tree's own hits.
+      const std::vector<std::uint32_t>& hits =
+          cached_triangles(k, sa.position, radii[c.a], rt, -(rt * sb.position), c.b, ts);
+      const std::vector<Aabb>& lb = body_local_boxes(c.b);
+      for (std::uint32_t t : hits)
+        if (overlaps(lb[t], local) && overlaps(mw.triangle_boxes[t], box))
+          ts.triangles.push_back(t);
+      kept = ts.triangles.size();
+    } else {
+      body_bvh(c.b).query(local, ts.triangles);
+      // Keep those whose world box really overlaps (the local box is conservative).
+      for (std::uint32_t t : ts.triangles)
+        if (overlaps(mw.triangle_boxes[t], box)) ts.triangles[kept++] = t;
+    }
     ts.culled += mw.triangle_boxes.size() - kept;  // all of b's triangles but these
     ts.triangles.resize(kept);
     ts.tested += kept;
@@ -801,7 +853,7 @@ void World::Impl::narrow_phase() {
   std::swap(contacts, previous_contacts);
   for (ThreadScratch& ts : scratch) {
     ts.out.clear();
-    ts.tested = ts.culled = 0;
+    ts.tested = ts.culled = ts.cached = 0;
   }
   const auto n = static_cast<std::int64_t>(candidates.size());
   std::swap(plane_keys, previous_plane_keys);
@@ -809,6 +861,27 @@ void World::Impl::narrow_phase() {
   plane_keys.resize(candidates.size());
   plane_normals.assign(candidates.size(), Vec3{});
   for (std::size_t k = 0; k < candidates.size(); ++k) plane_keys[k] = pair_key(candidates[k]);
+  // Each candidate's patches of the last step: both lists are sorted by key, so one merge walk
+  // finds them all (a binary search per pair strode through the 200-byte contacts).
+  previous_range.resize(candidates.size());
+  {
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      const auto kk = key(candidates[k].a, candidates[k].b);
+      while (j < previous_contacts.size() &&
+             key(previous_contacts[j].a, previous_contacts[j].b) < kk)
+        ++j;
+      std::size_t e = j;
+      while (e < previous_contacts.size() &&
+             key(previous_contacts[e].a, previous_contacts[e].b) == kk)
+        ++e;
+      previous_range[k] = {static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(e)};
+      j = e;
+    }
+  }
+  std::swap(triangle_cache, previous_triangle_cache);
+  triangle_cache.resize(candidates.size());
+  for (TriangleCache& e : triangle_cache) e.valid = false;
 #pragma omp parallel num_threads(nt) if (n >= kParallelPairs)
   {
     ThreadScratch& ts = scratch[static_cast<std::size_t>(omp_get_thread_num())];
@@ -822,10 +895,11 @@ void World::Impl::narrow_phase() {
   patch_previous.clear();
   std::vector<std::size_t>& cursor = merge_cursor;  // one per thread
   cursor.assign(scratch.size(), 0);
-  stats.triangle_pairs_tested = stats.triangle_pairs_culled = 0;
+  stats.triangle_pairs_tested = stats.triangle_pairs_culled = stats.cached_queries = 0;
   for (const ThreadScratch& ts : scratch) {
     stats.triangle_pairs_tested += ts.tested;
     stats.triangle_pairs_culled += ts.culled;
+    stats.cached_queries += ts.cached;
   }
   while (true) {
     std::size_t best = scratch.size();

@@ -113,6 +113,50 @@ TEST(Determinism, SeparatingPlanesChangeNoContact) {
   EXPECT_LT(tested_with, 0.7 * tested_without);
 }
 
+// The triangle cache (a sphere's candidate triangles of a fixed mesh kept between steps) gives
+// the tree's own answer: spheres thrown about in the SPEC §6 funnel, closed by a floor, evolve
+// bit for bit the same with and without it, and most queries are answered from it.
+TEST(Determinism, TriangleCacheChangesNoContact) {
+  auto scene = [](bool cache) {
+    WorldSettings s;
+    s.threads = 1;
+    s.dt = 2e-5;
+    s.triangle_cache = cache;
+    s.domain = {{-0.3, -0.3, -0.2}, {0.3, 0.3, 0.5}};
+    World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
+    BodyDesc hd;
+    hd.motion = Motion::fixed;
+    auto hopper = w.add_mesh_shape(value(make_hopper(HopperParams{})), "hopper");
+    EXPECT_TRUE(w.add_mesh(*hopper, hd).has_value());
+    add_floor(w, 0.3);  // closes the outlet: the spheres pile up in the funnel
+    Random rng(5);
+    // 3 x 3 columns of 6, inside the funnel (half-width 25 mm at the outlet, 53 mm at 50 mm).
+    for (int iz = 0; iz < 6; ++iz)
+      for (int iy = 0; iy < 3; ++iy)
+        for (int ix = 0; ix < 3; ++ix) {
+          BodyDesc d;
+          d.position = Vec3{(ix - 1) * 0.024, (iy - 1) * 0.024, 0.05 + iz * 0.024};
+          d.velocity = rng.unit_vector() * 0.5;
+          EXPECT_TRUE(w.add_sphere(rng.uniform(0.008, 0.011), d).has_value());
+        }
+    return w;
+  };
+  World with = scene(true), without = scene(false);
+  constexpr std::size_t kSteps = 15000;  // 0.3 s: the spheres fall, bounce and pile up
+  std::size_t cached = 0, contacts = 0;
+  for (int i = 0; i < kSteps; ++i) {
+    ASSERT_TRUE(with.step().ok());
+    ASSERT_TRUE(without.step().ok());
+    cached += with.stats().cached_queries;
+    EXPECT_EQ(without.stats().cached_queries, 0u);
+    contacts += with.contacts().size();
+    if (i % 500 == 499)
+      ASSERT_EQ(with.state_hash(), without.state_hash()) << "after step " << i + 1;
+  }
+  EXPECT_GT(contacts, kSteps * 20u);  // on average more than 20 contacts per step (30 here)
+  EXPECT_GT(cached, kSteps * 30u);    // the cache answers most sphere–obstacle queries (52)
+}
+
 TEST(Determinism, MirrorSymmetricSceneStaysSymmetric) {
   // Spheres placed and launched symmetrically about x = 0 collide with each other, with their
   // mirror images and with the floor. Sphere–sphere contacts are computed with exactly

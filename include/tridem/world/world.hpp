@@ -60,6 +60,10 @@ struct WorldSettings {
   // before the exact kernel. It drops only pairs that are out of range, so turning it off
   // changes the cost, never the result (tests/world/determinism_test.cpp checks the hashes).
   bool separating_planes = true;
+  // Narrow phase: keep a sphere's candidate triangles of a fixed mesh between steps while it
+  // stays within half the Verlet skin (instead of a tree query per step). Same results either
+  // way (tests/world/determinism_test.cpp).
+  bool triangle_cache = true;
 };
 
 // A particle or an obstacle to add.
@@ -100,9 +104,10 @@ struct StepStats {
   std::size_t triangle_pairs_tested = 0;  // pairs that reached the exact kernel
   std::size_t triangle_pairs_culled = 0;  // candidate triangle pairs pruned by boxes before it
   std::size_t patches = 0;
-  std::size_t punch_through = 0;  // patches deeper than ε (real surfaces overlap)
-  double max_penetration = 0.0;   // max δ over patches [m]
-  std::vector<BodyId> removed;    // bodies that left the domain in this step
+  std::size_t cached_queries = 0;  // sphere–fixed-mesh pairs answered from the triangle cache
+  std::size_t punch_through = 0;   // patches deeper than ε (real surfaces overlap)
+  double max_penetration = 0.0;    // max δ over patches [m]
+  std::vector<BodyId> removed;     // bodies that left the domain in this step
 };
 
 // A contact patch as the world keeps it between steps.
