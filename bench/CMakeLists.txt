@@ -20,3 +20,13 @@ target_link_libraries(hopper_bench PRIVATE tridem::tridem)
 # Bytes per body: spheres, copies of one shared mesh shape, meshes that are each their own shape.
 add_executable(memory_bench memory_bench.cpp)
 target_link_libraries(memory_bench PRIVATE tridem::tridem)
+
+# The benchmarks run once as a user runs them (not a timing): bench/smoke_test.py.
+if(TRIDEM_BUILD_TESTS)
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  add_test(NAME bench.smoke
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.py
+                   $<TARGET_FILE:hopper_bench> $<TARGET_FILE:memory_bench> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/smoke_work)
+  set_tests_properties(bench.smoke PROPERTIES TIMEOUT 600)
+endif()

@@ -51,6 +51,14 @@ double peak_rss_mib() {
   return static_cast<double>(u.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
 }
 
+double number(const std::string& option, const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0' || !std::isfinite(v))
+    fail(option + ": '" + text + "' is not a number");
+  return v;
+}
+
 std::vector<int> parse_list(const std::string& s) {
   std::vector<int> out;
   std::size_t pos = 0;
@@ -92,9 +100,11 @@ int main(int argc, char** argv) {
       return argv[++i];
     };
     if (a == "--from") {
-      from = std::atof(next().c_str());
+      from = number(a, next());
     } else if (a == "--steps") {
-      steps = std::atol(next().c_str());
+      const double v = number(a, next());
+      if (v != std::floor(v) || v < 1 || v > 1e12) fail("--steps: a whole number >= 1 expected");
+      steps = static_cast<long>(v);
     } else if (a == "--threads") {
       threads = parse_list(next());
     } else if (a == "--csv") {
