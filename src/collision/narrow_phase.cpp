@@ -814,7 +814,9 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
   }
   s.batch_distance.resize(batch);
   s.batch_flags.resize(batch);
-  triangle_distances(s.batch_a, s.batch_b, batch, s.batch_distance.data(), s.batch_flags.data());
+  s.batch_points.resize(6 * batch);
+  triangle_distances(s.batch_a, s.batch_b, batch, s.batch_distance.data(), s.batch_flags.data(),
+                     s.batch_points.data());
 
   s.elements.clear();
   for (std::size_t i = 0; i < batch; ++i) {
@@ -822,7 +824,18 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
     const std::uint64_t key = s.batch_keys[i];
     const auto a = static_cast<std::uint32_t>(key >> 32), b = static_cast<std::uint32_t>(key);
     const Triangle ta = mesh_a.triangle(a), tb = mesh_b.triangle(b);
-    const SignedClosestPoints c = signed_closest_points(ta, tb);
+    // Apart: the kernel's distance and points are the reference's, and so is the normal
+    // signed_closest_points() makes of them. Touching, intersecting or a gap below round-off
+    // (no usable normal): the full signed query.
+    SignedClosestPoints c;
+    const double* q = s.batch_points.data() + 6 * i;
+    const double kd = s.batch_distance[i];
+    const Vec3 qa{q[0], q[1], q[2]}, qb{q[3], q[4], q[5]};
+    const Vec3 kn = kd > 0.0 ? (qa - qb) / kd : Vec3{};
+    if (!(s.batch_flags[i] & kPairIntersecting) && kd > 0.0 && is_finite(kn))
+      c = {kd, kn, qa, qb, false};
+    else
+      c = signed_closest_points(ta, tb);
     if (!(c.distance < range)) continue;
     Element e;
     e.ta = a;

@@ -12,14 +12,14 @@
 namespace tridem {
 namespace detail {
 using KernelFn = int (*)(const double* const*, const double* const*, std::size_t, double*,
-                         std::uint8_t*);
+                         std::uint8_t*, double*);
 int triangle_batch_kernel_scalar(const double* const*, const double* const*, std::size_t, double*,
-                                 std::uint8_t*);
+                                 std::uint8_t*, double*);
 #ifdef TRIDEM_KERNEL_X86
 int triangle_batch_kernel_avx2(const double* const*, const double* const*, std::size_t, double*,
-                               std::uint8_t*);
+                               std::uint8_t*, double*);
 int triangle_batch_kernel_avx512(const double* const*, const double* const*, std::size_t, double*,
-                                 std::uint8_t*);
+                                 std::uint8_t*, double*);
 #endif
 }  // namespace detail
 
@@ -101,7 +101,7 @@ bool set_kernel_level(KernelLevel level) {
 }
 
 int triangle_distances(KernelLevel level, const TriangleBatch& a, const TriangleBatch& b,
-                       std::size_t n, double* distance, std::uint8_t* flags) {
+                       std::size_t n, double* distance, std::uint8_t* flags, double* points) {
   assert(kernel_level_available(level));
   assert(a.size() >= n && b.size() >= n);
   if (n == 0) return 0;
@@ -111,20 +111,25 @@ int triangle_distances(KernelLevel level, const TriangleBatch& a, const Triangle
     ca[k] = a.c[k].data();
     cb[k] = b.c[k].data();
   }
-  const int lanes = kernel_of(level)(ca, cb, n, distance, flags);
+  const int lanes = kernel_of(level)(ca, cb, n, distance, flags, points);
   for (std::size_t i = 0; i < n; ++i) {
     if (!(flags[i] & kPairResolvedExactly)) continue;
     const ClosestPoints c = closest_points(a.triangle(i), b.triangle(i));
     distance[i] = c.distance;
     flags[i] =
         static_cast<std::uint8_t>(kPairResolvedExactly | (c.intersecting ? kPairIntersecting : 0));
+    if (points) {
+      double* q = points + 6 * i;
+      q[0] = c.on_a.x, q[1] = c.on_a.y, q[2] = c.on_a.z;
+      q[3] = c.on_b.x, q[4] = c.on_b.y, q[5] = c.on_b.z;
+    }
   }
   return lanes;
 }
 
 int triangle_distances(const TriangleBatch& a, const TriangleBatch& b, std::size_t n,
-                       double* distance, std::uint8_t* flags) {
-  return triangle_distances(active_kernel_level(), a, b, n, distance, flags);
+                       double* distance, std::uint8_t* flags, double* points) {
+  return triangle_distances(active_kernel_level(), a, b, n, distance, flags, points);
 }
 
 }  // namespace tridem

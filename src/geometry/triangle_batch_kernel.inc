@@ -188,7 +188,7 @@ inline M over_face(const Tri& t, const P& p) {
 
 // One chunk of W pairs.
 inline void chunk(const double* const* ca, const double* const* cb, std::size_t base,
-                  double* distance, std::uint8_t* flags) {
+                  double* distance, std::uint8_t* flags, double* points) {
   P pa[3], pb[3];
   for (int k = 0; k < 3; ++k) {
     V* qa[3] = {&pa[k].x, &pa[k].y, &pa[k].z};
@@ -232,25 +232,32 @@ inline void chunk(const double* const* ca, const double* const* cb, std::size_t 
   // Starting from +inf with a strict < is the reference's "best = 0" except when candidate 0 is
   // NaN (the reference then keeps it): such lanes (overflowing inputs) are flagged.
   constexpr double kInf = __builtin_inf();
+  // The winner's closest points are kept too (the reference's on_a, on_b: the same operations).
   V best = splat(kInf);
   P diff = {splat(0.0), splat(0.0), splat(0.0)};
-  const auto take = [&](V d2, const P& dv) {
+  P win_a = diff, win_b = diff;
+  const auto take = [&](V d2, const P& on_a, const P& on_b) {
     const M m = d2 < best;
     best = vmin(d2, best);
-    diff = psel(m, dv, diff);
+    diff = psel(m, on_a - on_b, diff);
+    if (points) {
+      win_a = psel(m, on_a, win_a);
+      win_b = psel(m, on_b, win_b);
+    }
   };
   for (int i = 0; i < 3; ++i) {
     const V d2 = sel(B.face_ok & over_face(B, A.v[i]), sa[i] * sa[i] * B.inv_n2, splat(kInf));
     if (i == 0) needs_exact |= d2 != d2;
     const P on_b = A.v[i] - B.n * (sa[i] * B.inv_n2);
-    take(d2, A.v[i] - on_b);
+    take(d2, A.v[i], on_b);
   }
   for (int i = 0; i < 3; ++i) {
     const V d2 = sel(A.face_ok & over_face(A, B.v[i]), sb[i] * sb[i] * A.inv_n2, splat(kInf));
     const P on_a = B.v[i] - A.n * (sb[i] * A.inv_n2);
-    take(d2, on_a - B.v[i]);
+    take(d2, on_a, B.v[i]);
   }
   V best_ee = splat(kInf);
+  P ee_a = diff, ee_b = diff;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) {
       // segment_parameters of the reference.
@@ -265,14 +272,29 @@ inline void chunk(const double* const* ca, const double* const* cb, std::size_t 
       const V s_line = sel(denom > 0.0, dot(n, cross(d2v, r)) / denom, splat(0.0));
       const V t = clamp01((b * clamp01(s_line) + f) * B.inv_e2[j]);
       const V s = clamp01((b * t - c) * A.inv_e2[i]);
-      const P dv = (p0 + d1 * s) - (q0 + d2v * t);
-      best_ee = vmin(norm2(dv), best_ee);
+      const P on_a = p0 + d1 * s, on_b = q0 + d2v * t;
+      const V e2 = norm2(on_a - on_b);
+      if (points) {  // the first strict minimum, as the reference's argmin
+        const M m = e2 < best_ee;
+        ee_a = psel(m, on_a, ee_a);
+        ee_b = psel(m, on_b, ee_b);
+      }
+      best_ee = vmin(e2, best_ee);
     }
   // Ties go to the earlier candidate: a vertex-face one.
-  const V n2 = sel(best_ee < best, best_ee, norm2(diff));
+  const M ee_wins = best_ee < best;
+  const V n2 = sel(ee_wins, best_ee, norm2(diff));
   const M normal = n2 > kTiny2;
   needs_exact |= ~intersecting & ~normal;  // also NaN: n2 > kTiny2 is false
   const V root_in = sel(normal, n2, splat(0.0));
+  if (points) {
+    const P pa = psel(ee_wins, ee_a, win_a), pb = psel(ee_wins, ee_b, win_b);
+    for (int l = 0; l < W; ++l) {
+      double* q = points + 6 * (base + l);
+      q[0] = pa.x[l], q[1] = pa.y[l], q[2] = pa.z[l];
+      q[3] = pb.x[l], q[4] = pb.y[l], q[5] = pb.z[l];
+    }
+  }
   for (int l = 0; l < W; ++l) {
     const double d = intersecting[l] ? 0.0 : __builtin_sqrt(root_in[l]);
     distance[base + l] = d;
@@ -285,9 +307,9 @@ inline void chunk(const double* const* ca, const double* const* cb, std::size_t 
 
 // Returns the lane count, so callers (and tests) can tell which build ran.
 int TRIDEM_KERNEL_ENTRY(const double* const* ca, const double* const* cb, std::size_t n,
-                        double* distance, std::uint8_t* flags) {
+                        double* distance, std::uint8_t* flags, double* points) {
   std::size_t i = 0;
-  for (; i + W <= n; i += W) chunk(ca, cb, i, distance, flags);
+  for (; i + W <= n; i += W) chunk(ca, cb, i, distance, flags, points);
   if (i < n) {
     // Tail: a padded copy (the padding repeats the last pair; its results are dropped).
     double ta[9][W], tb[9][W];
@@ -304,10 +326,13 @@ int TRIDEM_KERNEL_ENTRY(const double* const* ca, const double* const* cb, std::s
     }
     double d[W];
     std::uint8_t f[W];
-    chunk(pa, pb, 0, d, f);
+    double q[6 * W];
+    chunk(pa, pb, 0, d, f, points ? q : nullptr);
     for (std::size_t l = 0; i + l < n; ++l) {
       distance[i + l] = d[l];
       flags[i + l] = f[l];
+      if (points)
+        for (int k = 0; k < 6; ++k) points[6 * (i + l) + k] = q[6 * l + k];
     }
   }
   return W;

@@ -75,6 +75,27 @@ Outcome expect_same_as_reference(const Pairs& p) {
                       << "\n  a " << show(p.a.triangle(i)) << "\n  b " << show(p.b.triangle(i));
     }
     EXPECT_EQ(wrong, 0) << kernel_level_name(level) << ": " << wrong << " of " << n << " differ";
+    // With the closest points asked for: the same distances and flags, and for pairs that do not
+    // intersect the reference's on_a and on_b bit for bit.
+    std::vector<double> d2(n, -1.0), q(6 * n, -1.0);
+    std::vector<std::uint8_t> f2(n, 0xff);
+    triangle_distances(level, p.a, p.b, n, d2.data(), f2.data(), q.data());
+    int wrong_points = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
+      bool same = bits(d2[i]) == bits(d[i]) && f2[i] == f[i];
+      if (!ref[i].intersecting) {
+        const double r[6] = {ref[i].on_a.x, ref[i].on_a.y, ref[i].on_a.z,
+                             ref[i].on_b.x, ref[i].on_b.y, ref[i].on_b.z};
+        for (int k = 0; k < 6; ++k) same &= bits(q[6 * i + k]) == bits(r[k]);
+      }
+      if (!same && wrong_points++ < 5)
+        ADD_FAILURE() << kernel_level_name(level) << " pair " << i << ": points differ from the "
+                      << "reference's\n  a " << show(p.a.triangle(i)) << "\n  b "
+                      << show(p.b.triangle(i));
+    }
+    EXPECT_EQ(wrong_points, 0) << kernel_level_name(level) << ": " << wrong_points << " of " << n
+                               << " differ with points";
   }
   return out;
 }

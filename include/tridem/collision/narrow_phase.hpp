@@ -199,6 +199,7 @@ struct NarrowPhaseScratch {
   TriangleBatch batch_a, batch_b;
   std::vector<double> batch_distance;
   std::vector<std::uint8_t> batch_flags;
+  std::vector<double> batch_points;  // 6 per pair: the closest points on a and on b
 };
 
 // Two spheres: at most one patch (returns false when d >= range). n = (c_A − c_B)/|c_A − c_B|,

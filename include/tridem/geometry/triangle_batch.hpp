@@ -81,10 +81,14 @@ bool set_kernel_level(KernelLevel level);
 // Distances between a.triangle(i) and b.triangle(i) for i < n (both batches hold at least n),
 // with flags (kPairIntersecting, kPairResolvedExactly). Uses active_kernel_level(). Returns the
 // number of lanes of the code that ran (2, 4 or 8 on x86-64), so a test can tell which build did.
+// With `points` (6 n doubles), pair i's closest points are written to points[6i .. 6i + 5]
+// (on a, then on b): closest_points()'s on_a and on_b bit for bit for pairs that do not
+// intersect (for intersecting ones, whatever the reference's common point is or a point of each).
 int triangle_distances(const TriangleBatch& a, const TriangleBatch& b, std::size_t n,
-                       double* distance, std::uint8_t* flags);
+                       double* distance, std::uint8_t* flags, double* points = nullptr);
 // The same at a given available level.
 int triangle_distances(KernelLevel level, const TriangleBatch& a, const TriangleBatch& b,
-                       std::size_t n, double* distance, std::uint8_t* flags);
+                       std::size_t n, double* distance, std::uint8_t* flags,
+                       double* points = nullptr);
 
 }  // namespace tridem
