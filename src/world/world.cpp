@@ -275,6 +275,7 @@ struct World::Impl {
   // the centre has moved less than half the slack in every coordinate.
   struct TriangleCache {
     Vec3 centre{};
+    BodyState mesh_pose{};  // the mesh's pose when cached (set_state may move a fixed body)
     bool valid = false;
     std::vector<std::uint32_t> triangles;
   };
@@ -600,8 +601,6 @@ Slabs World::Impl::separating_slabs(std::uint32_t k, ThreadScratch& ts) {
   const MeshWorld& wa = mesh_world[c.a];
   const MeshWorld& wb = mesh_world[c.b];
   const Vec3 origin = 0.5 * (states[c.a].position + states[c.b].position);
-  // Start from the last step's contact normal (b towards a) when there is one: GJK then ends in
-  // an iteration or two.
   // The guess: the plane this pair had last step (the pair's orientation is the same every
   // step), else its last contact normal (b towards a), else the line between the centres. A
   // good guess ends GJK in an iteration or two; any guess gives a valid plane.
@@ -657,9 +656,13 @@ const std::vector<std::uint32_t>& World::Impl::cached_triangles(std::uint32_t k,
         previous_triangle_cache[static_cast<std::size_t>(it - previous_plane_keys.begin())];
     const Vec3 d = centre - prev.centre;
     const double half = 0.5 * cache_slack;
-    if (prev.valid && std::abs(d.x) <= half && std::abs(d.y) <= half && std::abs(d.z) <= half) {
+    const BodyState& pose = states[mesh];
+    if (prev.valid && std::abs(d.x) <= half && std::abs(d.y) <= half && std::abs(d.z) <= half &&
+        prev.mesh_pose.position == pose.position &&
+        prev.mesh_pose.orientation == pose.orientation) {
       std::swap(cur.triangles, prev.triangles);  // each previous entry serves one candidate
       cur.centre = prev.centre;
+      cur.mesh_pose = prev.mesh_pose;
       cur.valid = true;
       ++ts.cached;
       return cur.triangles;
@@ -669,6 +672,7 @@ const std::vector<std::uint32_t>& World::Impl::cached_triangles(std::uint32_t k,
   const Aabb wide = grown(sphere_bounds(centre, radius), box_margin + cache_slack);
   body_bvh(mesh).query(transformed(wide, rt, tt), cur.triangles);
   cur.centre = centre;
+  cur.mesh_pose = states[mesh];
   cur.valid = true;
   return cur.triangles;
 }

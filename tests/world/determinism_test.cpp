@@ -128,7 +128,7 @@ TEST(Determinism, TriangleCacheChangesNoContact) {
     hd.motion = Motion::fixed;
     auto hopper = w.add_mesh_shape(value(make_hopper(HopperParams{})), "hopper");
     EXPECT_TRUE(w.add_mesh(*hopper, hd).has_value());
-    add_floor(w, 0.3);  // closes the outlet: the spheres pile up in the funnel
+    add_floor(w, 0.3, 30);  // 1 cm squares; closes the outlet: the spheres pile up on it
     Random rng(5);
     // 3 x 3 columns of 6, inside the funnel (half-width 25 mm at the outlet, 53 mm at 50 mm).
     for (int iz = 0; iz < 6; ++iz)
@@ -152,6 +152,12 @@ TEST(Determinism, TriangleCacheChangesNoContact) {
     contacts += with.contacts().size();
     if (i % 500 == 499)
       ASSERT_EQ(with.state_hash(), without.state_hash()) << "after step " << i + 1;
+    if (i == 9000)  // a fixed body moved by hand: the cache must not keep its old triangles
+      for (World* w : {&with, &without}) {
+        BodyState st = w->state(1);  // the floor, slid by 2.5 of its squares under the pile
+        st.position.x += 0.025;
+        w->set_state(1, st);
+      }
   }
   EXPECT_GT(contacts, kSteps * 20u);  // on average more than 20 contacts per step (30 here)
   EXPECT_GT(cached, kSteps * 30u);    // the cache answers most sphere–obstacle queries (52)
