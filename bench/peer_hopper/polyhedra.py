@@ -15,8 +15,11 @@ import json
 import os
 import sys
 
-import numpy as np
-from scipy.spatial import ConvexHull
+try:
+    import numpy as np
+    from scipy.spatial import ConvexHull
+except ImportError as e:
+    sys.exit(f"polyhedra.py: needs NumPy and SciPy (apt-get install python3-scipy): {e}")
 
 setup = sys.argv[1]
 template = sys.argv[2] if len(sys.argv) > 2 else os.path.join(os.path.dirname(__file__),
