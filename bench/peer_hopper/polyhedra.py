@@ -21,9 +21,13 @@ try:
 except ImportError as e:
     sys.exit(f"polyhedra.py: needs NumPy and SciPy (apt-get install python3-scipy): {e}")
 
+if len(sys.argv) < 2:
+    sys.exit("usage: polyhedra.py SETUP_DIR [PEER_HOPPER_TOML]")
 setup = sys.argv[1]
 template = sys.argv[2] if len(sys.argv) > 2 else os.path.join(os.path.dirname(__file__),
                                                               "peer_hopper.toml")
+if not os.path.exists(os.path.join(setup, "params.json")):
+    sys.exit(f"polyhedra.py: {setup}/params.json not found: run the peers' gen_setup.py first")
 params = json.load(open(os.path.join(setup, "params.json")))
 src = os.path.join(setup, "polyhedra_init.txt")
 if not os.path.exists(src):
