@@ -280,7 +280,11 @@ struct World::Impl {
     std::vector<std::uint32_t> triangles;
   };
   std::vector<TriangleCache> triangle_cache, previous_triangle_cache;
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> previous_range;  // by candidate
+  // By candidate: its patches in previous_contacts, and its index among the last step's
+  // candidates (kNoCandidate for a new pair).
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> previous_range;
+  std::vector<std::uint32_t> previous_candidate;
+  static constexpr std::uint32_t kNoCandidate = std::numeric_limits<std::uint32_t>::max();
   double cache_slack = 0.0;
   const std::vector<std::uint32_t>& cached_triangles(std::uint32_t k, const Vec3& centre,
                                                      double radius, const Mat3& rt, const Vec3& tt,
@@ -586,10 +590,6 @@ void World::Impl::broad_phase() {
 // Stage 2: narrow phase. Reads candidates, states, mesh world geometry and the previous step's
 // contacts; writes the new contacts' geometry (normal, point, penetration) and their match.
 
-namespace {
-std::pair<BodyId, BodyId> key(BodyId a, BodyId b) { return std::minmax(a, b); }
-}  // namespace
-
 // Two convex meshes: GJK on their world vertices gives a separating plane unless they overlap
 // (then nothing is culled). Concave meshes are left out: the hull of a funnel holds what is in it.
 Slabs World::Impl::separating_slabs(std::uint32_t k, ThreadScratch& ts) {
@@ -605,11 +605,9 @@ Slabs World::Impl::separating_slabs(std::uint32_t k, ThreadScratch& ts) {
   // step), else its last contact normal (b towards a), else the line between the centres. A
   // good guess ends GJK in an iteration or two; any guess gives a valid plane.
   Vec3 guess = states[c.b].position - states[c.a].position;
-  const std::uint64_t pk = pair_key(c);
-  const auto it = std::lower_bound(previous_plane_keys.begin(), previous_plane_keys.end(), pk);
-  if (it != previous_plane_keys.end() && *it == pk &&
-      norm2(previous_plane_normals[static_cast<std::size_t>(it - previous_plane_keys.begin())]) > 0)
-    guess = previous_plane_normals[static_cast<std::size_t>(it - previous_plane_keys.begin())];
+  const std::uint32_t pk = previous_candidate[k];
+  if (pk != kNoCandidate && norm2(previous_plane_normals[pk]) > 0)
+    guess = previous_plane_normals[pk];
   else if (!ts.previous.empty())
     guess = -ts.previous.front().normal;
   const Aabb both = merged(wa.box, wb.box);
@@ -649,11 +647,8 @@ const std::vector<std::uint32_t>& World::Impl::cached_triangles(std::uint32_t k,
                                                                 const Vec3& tt, BodyId mesh,
                                                                 ThreadScratch& ts) {
   TriangleCache& cur = triangle_cache[k];
-  const auto it =
-      std::lower_bound(previous_plane_keys.begin(), previous_plane_keys.end(), plane_keys[k]);
-  if (it != previous_plane_keys.end() && *it == plane_keys[k]) {
-    TriangleCache& prev =
-        previous_triangle_cache[static_cast<std::size_t>(it - previous_plane_keys.begin())];
+  if (const std::uint32_t pk = previous_candidate[k]; pk != kNoCandidate) {
+    TriangleCache& prev = previous_triangle_cache[pk];
     const Vec3 d = centre - prev.centre;
     const double half = 0.5 * cache_slack;
     const BodyState& pose = states[mesh];
@@ -865,22 +860,27 @@ void World::Impl::narrow_phase() {
   plane_keys.resize(candidates.size());
   plane_normals.assign(candidates.size(), Vec3{});
   for (std::size_t k = 0; k < candidates.size(); ++k) plane_keys[k] = pair_key(candidates[k]);
-  // Each candidate's patches of the last step: both lists are sorted by key, so one merge walk
-  // finds them all (a binary search per pair strode through the 200-byte contacts).
+  // Each candidate's patches and its own entry of the last step: all three lists are sorted by
+  // key, so one merge walk finds them all (a binary search per pair strode through the 200-byte
+  // contacts and was repeated for the last step's planes and triangle caches).
   previous_range.resize(candidates.size());
+  previous_candidate.resize(candidates.size());
   {
-    std::size_t j = 0;
+    std::size_t j = 0, q = 0;
     for (std::size_t k = 0; k < candidates.size(); ++k) {
-      const auto kk = key(candidates[k].a, candidates[k].b);
-      while (j < previous_contacts.size() &&
-             key(previous_contacts[j].a, previous_contacts[j].b) < kk)
-        ++j;
+      const std::uint64_t kk = plane_keys[k];
+      const auto contact_key = [&](std::size_t i) {
+        return pair_key({previous_contacts[i].a, previous_contacts[i].b});
+      };
+      while (j < previous_contacts.size() && contact_key(j) < kk) ++j;
       std::size_t e = j;
-      while (e < previous_contacts.size() &&
-             key(previous_contacts[e].a, previous_contacts[e].b) == kk)
-        ++e;
+      while (e < previous_contacts.size() && contact_key(e) == kk) ++e;
       previous_range[k] = {static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(e)};
       j = e;
+      while (q < previous_plane_keys.size() && previous_plane_keys[q] < kk) ++q;
+      previous_candidate[k] = q < previous_plane_keys.size() && previous_plane_keys[q] == kk
+                                  ? static_cast<std::uint32_t>(q)
+                                  : kNoCandidate;
     }
   }
   std::swap(triangle_cache, previous_triangle_cache);
