@@ -183,18 +183,13 @@ int main(int argc, char** argv) {
     Result<void> r = w.restore_state(blob.data(), blob.size());
     if (!r) fail(r.error().message);
     double patches = 0, pairs = 0;
-    StepProfile prof;
+    const StepProfile before = w.total_profile();
     const auto t0 = std::chrono::steady_clock::now();
     for (long i = 0; i < steps; ++i) {
       const StepStatus st = w.step();
       if (!st.ok()) fail(fmt::format("step {}: {}", i, st.message));
       patches += static_cast<double>(w.stats().patches);
       pairs += static_cast<double>(w.stats().triangle_pairs_tested);
-      prof.broad_phase += w.profile().broad_phase;
-      prof.narrow_phase += w.profile().narrow_phase;
-      prof.contact_update += w.profile().contact_update;
-      prof.forces += w.profile().forces;
-      prof.integration += w.profile().integration;
     }
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -203,6 +198,7 @@ int main(int argc, char** argv) {
     const std::string hash = fmt::format("{:016x}", w.state_hash());
     std::printf("%-28s %9zu %4d %3d %10.3f %12.4g %10.1f %10.4g %16s\n", label.c_str(), particles,
                 triangles, nt, ms, rate, patches / steps, pairs / steps, hash.c_str());
+    const StepProfile prof = w.total_profile() - before;
     const double per = 1e3 / static_cast<double>(steps);
     std::printf(
         "%-28s   stages [ms/step]: broad %.3f  narrow %.3f  update %.3f  forces %.3f  "

@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
   const int warm = steps / 5;
   for (int i = 0; i < warm; ++i) (void)w.step();
   std::size_t tested = 0, culled = 0, patches = 0;
-  StepProfile prof;
+  const StepProfile before = w.total_profile();
   const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < steps; ++i) {
     const StepStatus st = w.step();
@@ -80,13 +80,9 @@ int main(int argc, char** argv) {
     tested += w.stats().triangle_pairs_tested;
     culled += w.stats().triangle_pairs_culled;
     patches += w.stats().patches;
-    prof.broad_phase += w.profile().broad_phase;
-    prof.narrow_phase += w.profile().narrow_phase;
-    prof.contact_update += w.profile().contact_update;
-    prof.forces += w.profile().forces;
-    prof.integration += w.profile().integration;
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const StepProfile prof = w.total_profile() - before;
   std::printf("%d %s%s, %d steps (dt %.3g s, t = %.3f s), threads %d\n", n,
               spheres ? "spheres" : "granulates of ",
               spheres ? "" : std::to_string(triangles).c_str(), steps, w.time_step(), w.time(),

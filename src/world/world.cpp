@@ -1177,11 +1177,7 @@ StepStatus World::step() {
   w.dissipated += w.previous_energy - e;
   w.previous_energy = e;
 
-  w.total_profile.broad_phase += w.profile.broad_phase;
-  w.total_profile.narrow_phase += w.profile.narrow_phase;
-  w.total_profile.contact_update += w.profile.contact_update;
-  w.total_profile.forces += w.profile.forces;
-  w.total_profile.integration += w.profile.integration;
+  w.total_profile += w.profile;
   return status;
 }
 

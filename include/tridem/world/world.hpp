@@ -85,6 +85,23 @@ struct StepProfile {  // seconds
   double total() const {
     return broad_phase + narrow_phase + contact_update + forces + integration;
   }
+  StepProfile& operator+=(const StepProfile& o) {
+    broad_phase += o.broad_phase;
+    narrow_phase += o.narrow_phase;
+    contact_update += o.contact_update;
+    forces += o.forces;
+    integration += o.integration;
+    return *this;
+  }
+  // The time spent between two readings of World::total_profile().
+  friend StepProfile operator-(StepProfile a, const StepProfile& b) {
+    a.broad_phase -= b.broad_phase;
+    a.narrow_phase -= b.narrow_phase;
+    a.contact_update -= b.contact_update;
+    a.forces -= b.forces;
+    a.integration -= b.integration;
+    return a;
+  }
 };
 
 enum class StepCode : std::uint8_t { ok, non_finite, deep_penetration, energy_blow_up };
