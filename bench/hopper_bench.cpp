@@ -182,7 +182,7 @@ int main(int argc, char** argv) {
     World w = build(file, overrides, nt);
     Result<void> r = w.restore_state(blob.data(), blob.size());
     if (!r) fail(r.error().message);
-    double patches = 0, pairs = 0;
+    double patches = 0, pairs = 0, candidates = 0;
     const StepProfile before = w.total_profile();
     const auto t0 = std::chrono::steady_clock::now();
     for (long i = 0; i < steps; ++i) {
@@ -190,6 +190,7 @@ int main(int argc, char** argv) {
       if (!st.ok()) fail(fmt::format("step {}: {}", i, st.message));
       patches += static_cast<double>(w.stats().patches);
       pairs += static_cast<double>(w.stats().triangle_pairs_tested);
+      candidates += static_cast<double>(w.stats().candidate_pairs);
     }
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -202,9 +203,9 @@ int main(int argc, char** argv) {
     const double per = 1e3 / static_cast<double>(steps);
     std::printf(
         "%-28s   stages [ms/step]: broad %.3f  narrow %.3f  update %.3f  forces %.3f  "
-        "integrate %.3f\n",
+        "integrate %.3f  (candidate pairs %.0f)\n",
         "", prof.broad_phase * per, prof.narrow_phase * per, prof.contact_update * per,
-        prof.forces * per, prof.integration * per);
+        prof.forces * per, prof.integration * per, candidates / static_cast<double>(steps));
     std::fflush(stdout);
     if (out)
       std::fprintf(out, "%s,%zu,%d,%d,%g,%ld,%.6g,%.4f,%.6g,%.1f,%.1f,%s,%.1f,%.1f\n",

@@ -169,7 +169,8 @@ struct World::Impl {
   std::unique_ptr<BroadPhase> broad;
   std::vector<Candidate> candidates;
   std::vector<Candidate> obstacle_candidates, merged_candidates;  // scratch of broad_phase
-  std::vector<std::size_t> merge_cursor;  // scratch of narrow_phase: a read position per thread
+  // Scratch of narrow_phase: by candidate, its patch count, then (prefix sums) its first patch.
+  std::vector<std::uint32_t> patch_offsets;
 
   // Contacts: sorted by (min id, max id) of their pair, then by the narrow phase's order.
   std::vector<Contact> contacts, previous_contacts;
@@ -180,6 +181,12 @@ struct World::Impl {
   // Gather lists: for body i, entries body_contacts[offsets[i] .. offsets[i+1]) hold
   // 2 * contact + side (side 0: the contact's a, 1: its b).
   std::vector<std::uint32_t> gather_offsets, gather_entries, gather_cursor;
+  // Per body, written by the threads of integrate(): what the check found (a BodyCheck) and the
+  // kinetic energy; per body and per contact, the terms of mechanical_energy(). The sums over
+  // them run serially in id order, so they are the same bits as one serial loop.
+  std::vector<std::uint8_t> body_check;
+  std::vector<double> body_kinetic;
+  mutable std::vector<double> body_energy, contact_energy;
 
   double dt = 0.0;
   double time = 0.0;
@@ -221,13 +228,24 @@ struct World::Impl {
     w.vertices.resize(m.vertices.size());
     for (std::size_t i = 0; i < m.vertices.size(); ++i) w.vertices[i] = r * m.vertices[i] + x;
     w.triangle_boxes.resize(m.triangles.size());
-    w.box = empty_aabb();
     for (std::size_t t = 0; t < m.triangles.size(); ++t) {
       const auto& tri = m.triangles[t];
       w.triangle_boxes[t] =
           bounds(Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]});
-      w.box = merged(w.box, w.triangle_boxes[t]);
     }
+    // The union of the triangles' boxes, in scalars that stay in registers (merged into w.box at
+    // every triangle, it was stored and reloaded at every triangle, since the box stores may
+    // alias it). The comparisons are merged()'s, operand for operand: the same bits.
+    double lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf;
+    for (const Aabb& b : w.triangle_boxes) {
+      lx = lx < b.min.x ? lx : b.min.x;
+      ly = ly < b.min.y ? ly : b.min.y;
+      lz = lz < b.min.z ? lz : b.min.z;
+      hx = hx > b.max.x ? hx : b.max.x;
+      hy = hy > b.max.y ? hy : b.max.y;
+      hz = hz > b.max.z ? hz : b.max.z;
+    }
+    w.box = {{lx, ly, lz}, {hx, hy, hz}};
   }
   MeshView view(BodyId id) const {
     const MeshWorld& w = mesh_world[id];
@@ -476,17 +494,34 @@ double World::Impl::compute_auto_dt() const {
 
 double World::Impl::mechanical_energy() const {
   // Kinetic + gravitational potential (relative to the origin) + elastic energy stored in the
-  // contacts (½ k δ² normal, ½ k_t |ξ|² tangential), in a fixed order.
-  double e = 0.0;
-  for (std::size_t i = 0; i < states.size(); ++i) {
-    if (!active[i] || motions[i] != Motion::free) continue;
-    e += tridem::kinetic_energy(states[i], inertias[i]) -
-         inertias[i].mass * dot(settings.gravity, states[i].position);
+  // contacts (½ k δ² normal, ½ k_t |ξ|² tangential). The terms are evaluated by the threads and
+  // summed in id order, then contact order: the bits of one serial loop, for any thread count.
+  const int nt = thread_count();
+  const auto nb = static_cast<std::int64_t>(states.size());
+  body_energy.resize(states.size());
+#pragma omp parallel for schedule(static) \
+    num_threads(nt) if (static_cast <std::size_t>(nb) >= kParallelItems)
+  for (std::int64_t ii = 0; ii < nb; ++ii) {
+    const auto i = static_cast<std::size_t>(ii);
+    body_energy[i] = active[i] && motions[i] == Motion::free
+                         ? tridem::kinetic_energy(states[i], inertias[i]) -
+                               inertias[i].mass * dot(settings.gravity, states[i].position)
+                         : 0.0;
   }
-  for (const Contact& c : contacts) {
+  const auto nc = static_cast<std::int64_t>(contacts.size());
+  contact_energy.resize(contacts.size());
+#pragma omp parallel for schedule(static) \
+    num_threads(nt) if (static_cast <std::size_t>(nc) >= kParallelItems)
+  for (std::int64_t kk = 0; kk < nc; ++kk) {
+    const Contact& c = contacts[static_cast<std::size_t>(kk)];
     const ContactParams& p = materials.pair(body_material[c.a], body_material[c.b]);
-    e += 0.5 * p.k_n * c.force_penetration * c.force_penetration + 0.5 * p.k_t * norm2(c.spring);
+    contact_energy[static_cast<std::size_t>(kk)] =
+        0.5 * p.k_n * c.force_penetration * c.force_penetration + 0.5 * p.k_t * norm2(c.spring);
   }
+  double e = 0.0;
+  for (std::size_t i = 0; i < states.size(); ++i)
+    if (active[i] && motions[i] == Motion::free) e += body_energy[i];
+  for (const double t : contact_energy) e += t;
   return e;
 }
 
@@ -527,7 +562,7 @@ void World::Impl::start() {
 void World::Impl::broad_phase() {
   const int nt = thread_count();
   // World geometry of moving meshes.
-#pragma omp parallel for schedule(dynamic, 8) num_threads(nt) if (states.size() >= kParallelItems)
+#pragma omp parallel for schedule(static) num_threads(nt) if (states.size() >= kParallelItems)
   for (std::size_t i = 0; i < states.size(); ++i) {
     if (active[i] && kinds[i] == BodyKind::mesh && motions[i] != Motion::fixed)
       update_mesh_world(static_cast<BodyId>(i));
@@ -540,7 +575,13 @@ void World::Impl::broad_phase() {
   }
   particle_centres.resize(particles.size());
   particle_radii.resize(particles.size());
-  for (std::size_t k = 0; k < particles.size(); ++k) {
+  const auto np = static_cast<std::int64_t>(particles.size());
+  // In the threads (static, like the per-body loops), so that the states stay with the core that
+  // integrates them: on this project's machine a cache line read by the other core costs ~0.2 µs
+  // when its owner next writes it, and a serial pass here halved the second thread's speed.
+#pragma omp parallel for schedule(static) num_threads(nt) if (particles.size() >= kParallelItems)
+  for (std::int64_t kk = 0; kk < np; ++kk) {
+    const auto k = static_cast<std::size_t>(kk);
     particle_centres[k] = states[particles[k]].position;
     particle_radii[k] = radii[particles[k]];
   }
@@ -561,9 +602,9 @@ void World::Impl::broad_phase() {
   const double reach = box_margin;
   for (BodyId o : obstacles) {
     const Aabb ob = grown(body_box(o), reach);
-    for (BodyId p : particles) {
-      if (overlaps(ob, sphere_bounds(states[p].position, radii[p])))
-        obstacle_candidates.push_back(oriented(p, o));
+    for (std::size_t k = 0; k < particles.size(); ++k) {
+      if (overlaps(ob, sphere_bounds(particle_centres[k], particle_radii[k])))
+        obstacle_candidates.push_back(oriented(particles[k], o));
     }
   }
   // Sort by (min id, max id) so contacts can be matched to the previous step's by merge. The
@@ -675,6 +716,23 @@ const std::vector<std::uint32_t>& World::Impl::cached_triangles(std::uint32_t k,
 void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   const Candidate c = candidates[k];
   const double eps = settings.contact_range;
+  plane_normals[k] = Vec3{};  // none unless separating_slabs finds one
+  // Two meshes: the one with fewer triangles is scanned, the other's tree is queried. Every
+  // triangle box grown by the margin lies in the scanned body's box grown by it (its triangles'
+  // boxes lie in the body's box, and rounding the grown bounds is monotone), so when that box
+  // misses the tree body's box there is no candidate and no patch: most Verlet-list pairs, so
+  // this test comes before anything else is read.
+  const bool meshes = kinds[c.a] == BodyKind::mesh && kinds[c.b] == BodyKind::mesh;
+  const bool scan_a =
+      meshes && mesh_world[c.a].triangle_boxes.size() <= mesh_world[c.b].triangle_boxes.size();
+  if (meshes) {
+    const MeshWorld& ws = mesh_world[scan_a ? c.a : c.b];
+    const MeshWorld& wt = mesh_world[scan_a ? c.b : c.a];
+    if (!overlaps(grown(ws.box, box_margin), wt.box)) {
+      ts.culled += ws.triangle_boxes.size() * wt.triangle_boxes.size();
+      return;
+    }
+  }
   // Previous patches of this pair (found for every candidate at once in narrow_phase).
   const auto lo = previous_contacts.begin() + previous_range[k].first;
   const auto hi = previous_contacts.begin() + previous_range[k].second;
@@ -739,21 +797,11 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     sphere_mesh(sa.position, radii[c.a], view(c.b), ts.triangles, params, ts.previous, ts.narrow,
                 ts.pair_out);
   } else {
-    // Two meshes: the one with fewer triangles is scanned, the other's tree is queried.
-    const MeshWorld& wa = mesh_world[c.a];
-    const MeshWorld& wb = mesh_world[c.b];
-    const bool scan_a = wa.triangle_boxes.size() <= wb.triangle_boxes.size();
+    // Two meshes whose boxes meet (tested above).
     const BodyId scan = scan_a ? c.a : c.b, tree = scan_a ? c.b : c.a;
     const MeshWorld& ws = mesh_world[scan];
     const MeshWorld& wt = mesh_world[tree];
     const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
-    // Every sbox below lies in the scanned body's box grown by the margin (its triangles' boxes
-    // lie in the body's box, and rounding the grown bounds is monotone), so when that box misses
-    // the tree body's box there is no candidate and no patch (most Verlet-list pairs).
-    if (!overlaps(grown(ws.box, box_margin), wt.box)) {
-      ts.culled += all_pairs;
-      return;
-    }
     // A plane between two convex meshes: no candidate when they are out of range of each other
     // (most pairs that pass the box test), else only the triangles near the plane.
     const Slabs slabs = separating_slabs(k, ts);
@@ -858,7 +906,7 @@ void World::Impl::narrow_phase() {
   std::swap(plane_keys, previous_plane_keys);
   std::swap(plane_normals, previous_plane_normals);
   plane_keys.resize(candidates.size());
-  plane_normals.assign(candidates.size(), Vec3{});
+  plane_normals.resize(candidates.size());  // each zeroed by its pair's narrow_pair
   for (std::size_t k = 0; k < candidates.size(); ++k) plane_keys[k] = pair_key(candidates[k]);
   // Each candidate's patches and its own entry of the last step: all three lists are sorted by
   // key, so one merge walk finds them all (a binary search per pair strode through the 200-byte
@@ -883,57 +931,65 @@ void World::Impl::narrow_phase() {
                                   : kNoCandidate;
     }
   }
+  patch_offsets.resize(candidates.size() + 1);  // by candidate k, its patch count at k + 1
+  patch_offsets[0] = 0;
+  // Not reset: an entry is read next step only by the same pair (a sphere near a fixed mesh,
+  // which rewrites its entry every step), and the other entries are never read.
   std::swap(triangle_cache, previous_triangle_cache);
   triangle_cache.resize(candidates.size());
-  for (TriangleCache& e : triangle_cache) e.valid = false;
 #pragma omp parallel num_threads(nt) if (n >= kParallelPairs)
   {
     ThreadScratch& ts = scratch[static_cast<std::size_t>(omp_get_thread_num())];
 #pragma omp for schedule(dynamic, 16)
-    for (std::int64_t k = 0; k < n; ++k) narrow_pair(static_cast<std::uint32_t>(k), ts);
+    for (std::int64_t k = 0; k < n; ++k) {
+      const std::size_t before = ts.out.size();
+      narrow_pair(static_cast<std::uint32_t>(k), ts);
+      patch_offsets[static_cast<std::size_t>(k) + 1] =
+          static_cast<std::uint32_t>(ts.out.size() - before);
+    }
   }
-  // Gather in candidate order: each thread's output is in increasing candidate order (dynamic
-  // chunks are handed out in order) and one pair's patches come from one thread, so a stable
-  // merge by candidate index gives the same list for any thread count.
-  contacts.clear();
-  patch_previous.clear();
-  std::vector<std::size_t>& cursor = merge_cursor;  // one per thread
-  cursor.assign(scratch.size(), 0);
   stats.triangle_pairs_tested = stats.triangle_pairs_culled = stats.cached_queries = 0;
   for (const ThreadScratch& ts : scratch) {
     stats.triangle_pairs_tested += ts.tested;
     stats.triangle_pairs_culled += ts.culled;
     stats.cached_queries += ts.cached;
   }
-  while (true) {
-    std::size_t best = scratch.size();
-    std::uint32_t best_pair = std::numeric_limits<std::uint32_t>::max();
-    for (std::size_t t = 0; t < scratch.size(); ++t) {
-      if (cursor[t] < scratch[t].out.size() && scratch[t].out[cursor[t]].pair < best_pair) {
-        best = t;
-        best_pair = scratch[t].out[cursor[t]].pair;
+  // Gather in candidate order: a candidate's patches start at the sum of the counts of the
+  // candidates before it, so each thread writes the patches it found straight to their place
+  // (one pair's patches come from one thread, in order): the same list for any thread count,
+  // and each patch is written by the core that computed it.
+  for (std::size_t k = 0; k < candidates.size(); ++k) patch_offsets[k + 1] += patch_offsets[k];
+  const std::size_t total = patch_offsets[candidates.size()];
+  contacts.resize(total);
+  patch_previous.resize(total);
+#pragma omp parallel num_threads(static_cast <int>(scratch.size())) if (total >= kParallelItems)
+  {
+    // With the region's threads one per scratch (or one thread for all when it is serial).
+    const auto t0 = static_cast<std::size_t>(omp_get_thread_num());
+    const auto step = static_cast<std::size_t>(omp_get_num_threads());
+    for (std::size_t t = t0; t < scratch.size(); t += step) {
+      std::uint32_t pair = kNoCandidate;
+      std::uint32_t slot = 0;
+      for (const PatchOut& po : scratch[t].out) {
+        slot = po.pair == pair ? slot + 1 : patch_offsets[po.pair];
+        pair = po.pair;
+        const Candidate& c = candidates[po.pair];
+        Contact& ct = contacts[slot];
+        ct = Contact{};
+        ct.a = c.a;
+        ct.b = c.b;
+        ct.normal = po.patch.normal;
+        ct.point = po.patch.point;
+        ct.penetration = settings.contact_range - po.patch.distance;
+        ct.area = po.patch.area;
+        ct.force_penetration = settings.contact_range - po.patch.force_distance;
+        ct.pressure = po.patch.pressure;
+        ct.reference_area = ct.area;
+        const Quat to_b = conjugate(states[c.b].orientation);
+        ct.local_normal = rotate(to_b, ct.normal);
+        ct.local_point = rotate(to_b, ct.point - states[c.b].position);
+        patch_previous[slot] = po.patch.previous;
       }
-    }
-    if (best == scratch.size()) break;
-    while (cursor[best] < scratch[best].out.size() &&
-           scratch[best].out[cursor[best]].pair == best_pair) {
-      const PatchOut& po = scratch[best].out[cursor[best]++];
-      const Candidate& c = candidates[po.pair];
-      Contact ct;
-      ct.a = c.a;
-      ct.b = c.b;
-      ct.normal = po.patch.normal;
-      ct.point = po.patch.point;
-      ct.penetration = settings.contact_range - po.patch.distance;
-      ct.area = po.patch.area;
-      ct.force_penetration = settings.contact_range - po.patch.force_distance;
-      ct.pressure = po.patch.pressure;
-      ct.reference_area = ct.area;
-      const Quat to_b = conjugate(states[c.b].orientation);
-      ct.local_normal = rotate(to_b, ct.normal);
-      ct.local_point = rotate(to_b, ct.point - states[c.b].position);
-      contacts.push_back(ct);
-      patch_previous.push_back(po.patch.previous);
     }
   }
 }
@@ -1051,7 +1107,7 @@ void World::Impl::compute_forces() {
     gather_entries[gather_cursor[contacts[k].b]++] = static_cast<std::uint32_t>(2 * k + 1);
   }
   const auto nbi = static_cast<std::int64_t>(nb);
-#pragma omp parallel for schedule(static, 256) \
+#pragma omp parallel for schedule(static) \
     num_threads(nt) if (static_cast <std::size_t>(nbi) >= kParallelItems)
   for (std::int64_t ii = 0; ii < nbi; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
@@ -1081,27 +1137,43 @@ StepStatus World::Impl::integrate() {
   const auto nb = static_cast<std::int64_t>(states.size());
   const double step_dt = dt;
   const Vec3 g = settings.gravity;
-#pragma omp parallel for schedule(static, 256) \
+  // Each free body is moved, then checked: a non-finite state, or outside the domain (removed
+  // below), else its kinetic energy is kept for the blow-up test.
+  enum BodyCheck : std::uint8_t { kFine, kNonFinite, kOutside };
+  body_check.resize(states.size());
+  body_kinetic.resize(states.size());
+  const Aabb& d = settings.domain;
+#pragma omp parallel for schedule(static) \
     num_threads(nt) if (static_cast <std::size_t>(nb) >= kParallelItems)
   for (std::int64_t ii = 0; ii < nb; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
     if (!active[i]) continue;
-    if (motions[i] == Motion::free)
-      integrate_free(states[i], inertias[i], forces[i], torques[i], g, step_dt);
-    else if (motions[i] == Motion::kinematic)
-      integrate_kinematic(states[i], step_dt);
+    if (motions[i] == Motion::kinematic) integrate_kinematic(states[i], step_dt);
+    if (motions[i] != Motion::free) continue;
+    BodyState& s = states[i];
+    integrate_free(s, inertias[i], forces[i], torques[i], g, step_dt);
+    if (!is_finite(s.position) || !is_finite(s.velocity) || !is_finite(s.angular_velocity)) {
+      body_check[i] = kNonFinite;
+    } else if (s.position.x < d.min.x || s.position.y < d.min.y || s.position.z < d.min.z ||
+               s.position.x > d.max.x || s.position.y > d.max.y || s.position.z > d.max.z) {
+      body_check[i] = kOutside;
+    } else {
+      body_check[i] = kFine;
+      body_kinetic[i] = tridem::kinetic_energy(s, inertias[i]);
+    }
   }
   ++steps;
   time = static_cast<double>(steps) * dt;
 
+  // In id order: the first non-finite body names the trouble, leavers are deactivated and
+  // listed, and the kinetic energy is summed (the bits of one serial loop).
   StepStatus status;
   status.step = steps;
   stats.removed.clear();
   double ke = 0.0;
   for (std::size_t i = 0; i < states.size(); ++i) {
     if (!active[i] || motions[i] != Motion::free) continue;
-    const BodyState& s = states[i];
-    if (!is_finite(s.position) || !is_finite(s.velocity) || !is_finite(s.angular_velocity)) {
+    if (body_check[i] == kNonFinite) {
       if (status.ok()) {
         status.code = StepCode::non_finite;
         status.body = static_cast<BodyId>(i);
@@ -1112,14 +1184,12 @@ StepStatus World::Impl::integrate() {
       }
       continue;
     }
-    const Aabb& d = settings.domain;
-    if (s.position.x < d.min.x || s.position.y < d.min.y || s.position.z < d.min.z ||
-        s.position.x > d.max.x || s.position.y > d.max.y || s.position.z > d.max.z) {
+    if (body_check[i] == kOutside) {
       active[i] = 0;
       stats.removed.push_back(static_cast<BodyId>(i));
       continue;
     }
-    ke += tridem::kinetic_energy(s, inertias[i]);
+    ke += body_kinetic[i];
   }
   if (status.ok() && stats.max_penetration > penetration_limit) {
     for (const Contact& c : contacts) {

@@ -66,6 +66,58 @@ TEST(Determinism, SameBitsForOneAndTwoThreads) {
   EXPECT_NE(other.state_hash(), one.state_hash());
 }
 
+// A scene above the size at which the per-body loops (integration, world geometry, energy) and
+// the patch gather run in threads (2048 bodies or patches): 2560 bodies, every 16th a
+// granulate, packed 0.1 mm apart with random velocities of 2 m/s, so thousands of contacts form
+// at once, and a domain wall through the outer layer, so bodies leave. One and two threads must
+// agree on the state, on the energy budget and on who left, bit for bit.
+World crowded_scene(int threads) {
+  WorldSettings s;
+  s.threads = threads;
+  s.dt = 1e-6;
+  s.domain = {{-0.07, -0.07, -0.07}, {0.061, 0.07, 0.07}};  // 0.25 mm beyond the last layer
+  World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
+  Random rng(77);
+  auto granulate = w.add_mesh_shape(
+      value(make_granulate({.radius = 0.0039, .triangles = 10, .seed = rng.next_u64()})), "g");
+  EXPECT_TRUE(granulate.has_value());
+  int n = 0;
+  for (int iz = 0; iz < 10; ++iz)
+    for (int iy = 0; iy < 16; ++iy)
+      for (int ix = 0; ix < 16; ++ix, ++n) {
+        BodyDesc d;
+        d.position = {(ix - 7.5) * 0.0081, (iy - 7.5) * 0.0081, (iz - 4.5) * 0.0081};
+        d.velocity = rng.unit_vector() * 2.0;
+        d.angular_velocity = rng.unit_vector() * 20.0;
+        if (n % 16 == 0)
+          EXPECT_TRUE(w.add_mesh(*granulate, d).has_value());
+        else
+          EXPECT_TRUE(w.add_sphere(0.004, d).has_value());
+      }
+  return w;
+}
+
+TEST(Determinism, CrowdedSceneSameBitsEnergyAndRemovals) {
+  World one = crowded_scene(1);
+  World two = crowded_scene(2);
+  ASSERT_GE(one.body_count(), 2048u);
+  std::size_t max_contacts = 0, removed = 0;
+  for (int i = 0; i < 300; ++i) {
+    ASSERT_TRUE(one.step().ok()) << "step " << i;
+    ASSERT_TRUE(two.step().ok()) << "step " << i;
+    max_contacts = std::max(max_contacts, one.contacts().size());
+    ASSERT_EQ(one.stats().removed, two.stats().removed) << "step " << i;
+    removed += one.stats().removed.size();
+    // Bit for bit: the sums run in the same order on every thread count.
+    ASSERT_EQ(one.kinetic_energy(), two.kinetic_energy()) << "step " << i;
+    ASSERT_EQ(one.dissipated_energy(), two.dissipated_energy()) << "step " << i;
+    if (i % 50 == 49) ASSERT_EQ(one.state_hash(), two.state_hash()) << "after step " << i + 1;
+  }
+  EXPECT_GT(max_contacts, 2048u);  // the gather ran in threads
+  EXPECT_GT(removed, 0u);          // and bodies left the domain
+  EXPECT_EQ(one.state_hash(), two.state_hash());
+}
+
 // The separating-plane cull (GJK between convex meshes) only drops triangle pairs out of range:
 // with and without it, a crowd of granulates (10 and 20 triangles, random shapes, spins and
 // velocities, falling onto a floor box and into each other) evolves bit for bit the same, while
