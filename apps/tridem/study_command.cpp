@@ -112,6 +112,7 @@ struct StudyOptions {
   int threads = -1;
   double end_time = -1;           // -1: the scenarios' (8 s), or kQuickEndTime with --quick
   std::vector<std::string> only;  // variant names or folders; empty: all six
+  bool report = false;            // tables from the finished runs only; nothing is run
 };
 
 // --quick: fewer particles of the same size, and a shorter time limit.
@@ -216,6 +217,7 @@ struct Row {
   std::size_t failed = 0;      // runs that stopped with trouble
   std::size_t jammed = 0;      // at rest with particles left in the hopper
   std::size_t unfinished = 0;  // hit the time limit still discharging
+  std::size_t pending = 0;     // with --report: runs not finished yet, left out
   Stat metric[kMetrics], discharged, spilled, removed, outlet, height, width, sim_time, wall_time;
 };
 
@@ -305,17 +307,33 @@ std::string md_table(const std::vector<Row>& rows, int table, bool ours) {
 }
 
 std::string md_report(const std::vector<Row>& rows, const StudyOptions& o, int particles,
-                      double end_time, double total_wall) {
+                      double end_time, double total_wall,
+                      const std::vector<std::string>& not_finished) {
   std::string out = "# Hopper study: symmetry of the pile (the study's Tables 3.1 and 3.2)\n\n";
+  if (o.report) {
+    std::string pending;
+    for (const Row& r : rows)
+      if (r.pending > 0)
+        pending += fmt::format("{}{} ({} of its runs)", pending.empty() ? "" : ", ",
+                               r.variant->name, r.pending);
+    for (const std::string& name : not_finished)
+      pending += fmt::format("{}{} (all)", pending.empty() ? "" : ", ", name);
+    out += fmt::format(
+        "**A report of the runs finished so far** (`--report`: nothing was run). Up to {} seed{} "
+        "per variant; the runs column below says how many finished. Not finished yet, left "
+        "out: {}. Wall time of the runs shown: {:.0f} s.\n\n",
+        o.seeds, o.seeds == 1 ? "" : "s", pending.empty() ? std::string("none") : pending,
+        total_wall);
+  }
   out += fmt::format(
       "{} particles per run ({}), time limit {:g} s{}, {} seed{} per variant (one run for a "
-      "variant without random input), threads {}. Total wall time {:.0f} s. Written by `tridem "
-      "study symmetry{}`.\n\n",
+      "variant without random input), threads {}. {}Written by `tridem study symmetry{}{}`.\n\n",
       particles,
       particles == 1000 ? "as in the study" : "fewer than the study's 1000, of the same size",
       end_time, o.quick ? " (--quick)" : "", o.seeds, o.seeds == 1 ? "" : "s",
       o.threads < 0 ? std::string("of the scenarios (all cores)") : std::to_string(o.threads),
-      total_wall, o.quick ? " --quick" : "");
+      o.report ? std::string() : fmt::format("Total wall time {:.0f} s. ", total_wall),
+      o.quick ? " --quick" : "", o.report ? " --report" : "");
   out +=
       "Metrics on the final x positions of the particles in the domain (SPEC §6, formulas as "
       "written there: M_m and Var_m measure x_n from IE_m; the study's Table 3.1 evidently "
@@ -402,6 +420,10 @@ int run_study(const StudyOptions& o) {
   }
   const fs::path out = o.out;
   std::error_code ec;
+  if (o.report && !fs::is_directory(out, ec)) {
+    fmt::print(stderr, "tridem study: --report: no study in {} (no such folder)\n", out.string());
+    return 1;
+  }
   fs::create_directories(out, ec);
   if (ec) {
     fmt::print(stderr, "tridem study: cannot create {}: {}\n", out.string(), ec.message());
@@ -416,16 +438,19 @@ int run_study(const StudyOptions& o) {
       out.string());
 
   std::vector<Row> rows;
+  std::vector<std::string> not_finished;  // with --report: variants without a finished run
   for (const Variant& v : variants) {
     const fs::path vdir = out / v.slug;
-    fs::create_directories(vdir, ec);
     const fs::path scenario = vdir / "scenario.toml";
-    if (auto w = io_detail::write_file_atomic(scenario, std::string(v.scenario)); !w) {
-      fmt::print(stderr, "tridem study: {}\n", w.error().message);
-      return 1;
+    if (!o.report) {
+      fs::create_directories(vdir, ec);
+      if (auto w = io_detail::write_file_atomic(scenario, std::string(v.scenario)); !w) {
+        fmt::print(stderr, "tridem study: {}\n", w.error().message);
+        return 1;
+      }
     }
     std::vector<Record> records;
-    std::size_t failed = 0;
+    std::size_t failed = 0, pending = 0;
     const int runs = v.random ? o.seeds : 1;
     for (int seed = 1; seed <= runs; ++seed) {
       RunOptions ro;
@@ -452,6 +477,10 @@ int run_study(const StudyOptions& o) {
           records.push_back(std::move(r));
           continue;
         }
+      }
+      if (o.report) {
+        ++pending;  // not finished (running, interrupted or never started): left out
+        continue;
       }
       if (same && fs::exists(dir / "checkpoint.bin", ec))
         ro.resume = (dir / "checkpoint.bin").string();
@@ -492,16 +521,34 @@ int run_study(const StudyOptions& o) {
                  r.wall_time);
       records.push_back(std::move(r));
     }
+    if (o.report && records.empty()) {
+      not_finished.push_back(v.name);
+      continue;
+    }
     rows.push_back(summarise(v, std::move(records), failed));
+    rows.back().pending = pending;
   }
 
+  if (o.report && rows.empty()) {
+    fmt::print(stderr,
+               "tridem study: --report: no finished run in {} for these options (particles, "
+               "time limit, variants: a run counts only with the inputs it ran with)\n",
+               out.string());
+    return 1;
+  }
   const double total_wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (auto w = io_detail::write_file_atomic(out / "symmetry.csv", csv_table(rows)); !w) {
     fmt::print(stderr, "tridem study: {}\n", w.error().message);
     return 1;
   }
-  const std::string md = md_report(rows, o, particles, end_time, total_wall);
+  double wall = total_wall;
+  if (o.report) {  // what the runs shown took, not this command
+    wall = 0;
+    for (const Row& r : rows)
+      for (const Record& rec : r.runs) wall += rec.wall_time;
+  }
+  const std::string md = md_report(rows, o, particles, end_time, wall, not_finished);
   if (auto w = io_detail::write_file_atomic(out / "symmetry.md", md); !w) {
     fmt::print(stderr, "tridem study: {}\n", w.error().message);
     return 1;
@@ -568,6 +615,9 @@ void add_study_commands(CLI::App& app, int& exit_code) {
                 "Only these variants (names or folders: sphere, triangle, sphere_nonuniform, "
                 "triangle_nonuniform, triangle10, triangle60)")
       ->delimiter(',');
+  s->add_flag("--report", o->report,
+              "Run nothing: write the tables and pictures from the runs that have finished (of a "
+              "study still running, or left unfinished), naming those that have not");
   s->callback([o, &exit_code] { exit_code = run_study(*o); });
 }
 

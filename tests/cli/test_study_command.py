@@ -77,6 +77,19 @@ check("rerun: reuses the finished runs", r.returncode == 0 and r.stderr.count("r
       r.stderr[-1000:])
 check("rerun: same table", strip(rows("t1/symmetry.csv")) == strip(a))
 
+# --report: the tables of the finished runs, running nothing. With a third seed asked for, the
+# rows are those of the two finished seeds, and the missing one is named, not run.
+r = run(*[x if x != "2" else "3" for x in tiny], "--report", "--out", "t1")
+md = open("t1/symmetry.md").read() if os.path.exists("t1/symmetry.md") else ""
+check("report: exit 0, runs nothing", r.returncode == 0 and "resumed" not in r.stderr
+      and not os.path.exists("t1/triangle_nonuniform/seed3"), r.stderr[-1000:])
+check("report: the finished runs' table", strip(rows("t1/symmetry.csv")) == strip(a))
+check("report: names what is not finished", "A report of the runs finished so far" in md
+      and "*Triangle (1 of its runs)" in md, md[:600])
+r = run(*tiny, "--report", "--out", "nowhere")
+check("report: no study folder named", r.returncode == 1 and "no study in nowhere" in r.stderr,
+      r.stderr)
+
 # Interrupted: SIGINT during a run leaves its checkpoint; the same command continues from it
 # and ends with the table a straight study gives.
 one = ["study", "symmetry", "--particles", "8", "--seeds", "1", "--end-time", "1.0", "--threads",
@@ -91,6 +104,9 @@ p.send_signal(signal.SIGINT)
 out, err = p.communicate(timeout=120)
 check("interrupted: exit 130 and says how to continue", p.returncode == 130
       and "run the same command again" in err, (p.returncode, err[-500:]))
+r = run(*one, "--report", "--out", "int")
+check("interrupted: --report finds no finished run", r.returncode == 1
+      and "no finished run in int" in r.stderr, r.stderr[-500:])
 r = run(*one, "--out", "int")
 s = run(*one, "--out", "straight")
 check("interrupted: resumes from the checkpoint", r.returncode == 0 and "resumed from" in r.stderr,
