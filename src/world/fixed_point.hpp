@@ -39,12 +39,17 @@ class FixedSum {
   // of a sphere hopper's step). With a = |x| 2^80 < 2^126 (exact: a power-of-two scaling),
   // hi = trunc(a / 2^64) < 2^62 and r = a − hi 2^64 are exact (r is a's bits below 2^64, at most
   // 53 of them), so trunc(a) = hi 2^64 + trunc(r).
+  // r < 2^64 is cut once more at 2^32 (r1 = r − t1 2^32 is r's bits below 2^32, exact), so that
+  // every conversion is a signed one of a value below 2^63: an unsigned conversion of r, which
+  // reaches 2^63 half of the time, compiles to a branch on it that mispredicts every other term.
   static int128 to_fixed(double x) {
     const double a = std::fabs(x) * scale;
-    const auto hi = static_cast<std::uint64_t>(a * 0x1.0p-64);
+    const auto hi = static_cast<std::int64_t>(a * 0x1.0p-64);
     const double r = a - static_cast<double>(hi) * 0x1.0p64;
-    const auto lo = static_cast<std::uint64_t>(r);
-    const int128 v = (static_cast<int128>(hi) << 64) + static_cast<int128>(lo);
+    const auto t1 = static_cast<std::int64_t>(r * 0x1.0p-32);
+    const auto t0 = static_cast<std::int64_t>(r - static_cast<double>(t1) * 0x1.0p32);
+    const int128 v =
+        (static_cast<int128>(hi) << 64) + (static_cast<int128>(t1) << 32) + static_cast<int128>(t0);
     return x < 0 ? -v : v;
   }
   double value() const {
