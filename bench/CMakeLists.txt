@@ -21,12 +21,18 @@ target_link_libraries(hopper_bench PRIVATE tridem::tridem)
 add_executable(memory_bench memory_bench.cpp)
 target_link_libraries(memory_bench PRIVATE tridem::tridem)
 
+# What two threads can give on this machine (compute scaling, cache-line costs between cores).
+add_executable(cores_probe cores_probe.cpp)
+find_package(OpenMP REQUIRED)
+find_package(Threads REQUIRED)
+target_link_libraries(cores_probe PRIVATE OpenMP::OpenMP_CXX Threads::Threads)
+
 # The benchmarks run once as a user runs them (not a timing): bench/smoke_test.py.
 if(TRIDEM_BUILD_TESTS)
   find_package(Python3 COMPONENTS Interpreter REQUIRED)
   add_test(NAME bench.smoke
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.py
                    $<TARGET_FILE:hopper_bench> $<TARGET_FILE:memory_bench> ${PROJECT_SOURCE_DIR}
-                   ${CMAKE_CURRENT_BINARY_DIR}/smoke_work)
+                   ${CMAKE_CURRENT_BINARY_DIR}/smoke_work $<TARGET_FILE:cores_probe>)
   set_tests_properties(bench.smoke PROPERTIES TIMEOUT 600)
 endif()

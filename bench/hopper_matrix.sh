@@ -5,7 +5,7 @@
 # from 0.1 s, when its lowest layer reaches the funnel, and from 0.3 s, when the funnel is full
 # and discharging (8944 left: the lattice is wider than the funnel's top); and the 41x41x60 one
 # (100 860 granulates) from its first step, for time per step and peak memory. Writes
-# bench/results/hopper.csv.
+# bench/results/hopper.csv, and cores_probe's figures before and after it in hopper_cores.txt.
 #
 #   bash bench/hopper_matrix.sh [build dir (default build)] [csv (default bench/results/hopper.csv)]
 #
@@ -25,6 +25,11 @@ bench="$build/bench/hopper_bench"
 mkdir -p "$(dirname "$csv")"
 spheres="$here/scenarios/hopper_spheres.toml"
 granulates="$here/scenarios/hopper_granulates.toml"
+# Where the host put the two vCPUs decides what a second thread gives (docs/performance.md):
+# cores_probe's figures before and after the matrix go beside the CSV.
+probe="$build/bench/cores_probe"
+cores="${csv%.csv}_cores.txt"
+[ -x "$probe" ] && { date -u +%FT%TZ; "$probe"; } > "$cores"
 state() { if [ -n "${STATES:-}" ]; then mkdir -p "$STATES" && echo "--state $STATES/$1.bin"; fi; }
 want() { [ -z "${ONLY:-}" ] || [[ ",$ONLY," == *",$1,"* ]]; }
 if want 1k; then
@@ -44,4 +49,5 @@ if want 100k; then
   "$bench" --csv "$csv" --from 0 --steps 20 --label "100k granulates 20" \
     --set lattice.triangles=20 --set 'lattice.count=[41,41,60]' "$granulates"
 fi
+[ -x "$probe" ] && "$probe" >> "$cores" && cat "$cores"
 echo "wrote $csv"

@@ -2,9 +2,9 @@
 """The benchmarks run as a user runs them (a smoke test, not a timing): hopper_bench gives the
 same state hash on 1 and 2 threads, writes its CSV, reuses a saved state and names bad input;
 memory_bench prints a positive size per body, a shared shape costing less than shapes of their
-own.
+own; cores_probe prints its three figures.
 
-    smoke_test.py HOPPER_BENCH MEMORY_BENCH SOURCE_DIR WORK_DIR
+    smoke_test.py HOPPER_BENCH MEMORY_BENCH SOURCE_DIR WORK_DIR [CORES_PROBE]
 """
 import csv
 import os
@@ -67,6 +67,15 @@ if len(sizes) == 3:
     check(sizes[1] < sizes[2], "a copy of a shared shape costs less than a shape of its own")
 bad = run(memory_bench, "0")
 check(bad.returncode != 0, "memory_bench refuses N = 0")
+
+if len(sys.argv) > 5:
+    probe = run(sys.argv[5])
+    m = re.search(r"compute ([\d.]+)x on 2 threads, ping-pong (\d+) ns, rewrite ([\d.]+)x",
+                  probe.stdout)
+    check(probe.returncode == 0 and (m or "one core" in probe.stdout),
+          f"cores_probe prints its figures: {probe.stdout} {probe.stderr}")
+    if m:
+        check(all(float(g) > 0 for g in m.groups()), f"positive figures: {probe.stdout}")
 
 print("ok" if not failures else f"{len(failures)} failure(s)")
 sys.exit(1 if failures else 0)
