@@ -736,9 +736,20 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   // Previous patches of this pair (found for every candidate at once in narrow_phase).
   const auto lo = previous_contacts.begin() + previous_range[k].first;
   const auto hi = previous_contacts.begin() + previous_range[k].second;
-  ts.previous.clear();
   const BodyState& sa = states[c.a];
   const BodyState& sb = states[c.b];
+  const auto first_previous = static_cast<std::int32_t>(lo - previous_contacts.begin());
+  if (kinds[c.a] == BodyKind::sphere && kinds[c.b] == BodyKind::sphere) {
+    // Two spheres: one patch at most, which continues the pair's last one if it had one (the
+    // last patch's geometry is not needed).
+    PatchGeometry p;
+    if (sphere_sphere(sa.position, radii[c.a], sb.position, radii[c.b], eps, p)) {
+      p.previous = lo == hi ? -1 : first_previous;
+      ts.out.push_back({k, p});
+    }
+    return;
+  }
+  ts.previous.clear();
   for (auto it = lo; it != hi; ++it) {
     // The memory moves with b: its normal and point are kept in b's frame. (The pair's
     // orientation is canonical and the same every step, so normals need no flip.)
@@ -746,7 +757,6 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
                            rotate(sb.orientation, it->local_point) + sb.position,
                            settings.contact_range - it->penetration});
   }
-  const auto first_previous = static_cast<std::int32_t>(lo - previous_contacts.begin());
 
   ts.pair_out.clear();
   // The narrow phase's memory rules work at the scale of the smaller body.
@@ -760,13 +770,7 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   };
   params.convex_pair =
       motions[c.a] == Motion::free && motions[c.b] == Motion::free && convex(c.a) && convex(c.b);
-  if (kinds[c.a] == BodyKind::sphere && kinds[c.b] == BodyKind::sphere) {
-    PatchGeometry p;
-    if (sphere_sphere(sa.position, radii[c.a], sb.position, radii[c.b], eps, p)) {
-      p.previous = ts.previous.empty() ? -1 : 0;
-      ts.pair_out.push_back(p);
-    }
-  } else if (kinds[c.a] == BodyKind::sphere) {
+  if (kinds[c.a] == BodyKind::sphere) {
     // Sphere against the triangles of mesh b near it: query b's tree in b's body frame.
     const Aabb box = grown(sphere_bounds(sa.position, radii[c.a]), box_margin);
     const Mat3 rt = transpose(to_matrix(sb.orientation));
