@@ -941,10 +941,14 @@ void World::Impl::narrow_phase() {
   // which rewrites its entry every step), and the other entries are never read.
   std::swap(triangle_cache, previous_triangle_cache);
   triangle_cache.resize(candidates.size());
+  // Chunks of 16 pairs or more, about 64 per thread: a chunk is an atomic shared by the threads,
+  // which costs ~0.5 µs when the two vCPUs sit on separate dies (docs/performance.md), while a
+  // Verlet-list pair of a free fall is a box test of ~40 ns.
+  const std::int64_t chunk = std::max<std::int64_t>(16, n / (64 * std::max(nt, 1)));
 #pragma omp parallel num_threads(nt) if (n >= kParallelPairs)
   {
     ThreadScratch& ts = scratch[static_cast<std::size_t>(omp_get_thread_num())];
-#pragma omp for schedule(dynamic, 16)
+#pragma omp for schedule(dynamic, chunk)
     for (std::int64_t k = 0; k < n; ++k) {
       const std::size_t before = ts.out.size();
       narrow_pair(static_cast<std::uint32_t>(k), ts);
