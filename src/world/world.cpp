@@ -181,12 +181,13 @@ struct World::Impl {
   // Gather lists: for body i, entries body_contacts[offsets[i] .. offsets[i+1]) hold
   // 2 * contact + side (side 0: the contact's a, 1: its b).
   std::vector<std::uint32_t> gather_offsets, gather_entries, gather_cursor;
-  // Per body, written by the threads of integrate(): what the check found (a BodyCheck) and the
-  // kinetic energy; per body and per contact, the terms of mechanical_energy(). The sums over
+  // Per body, written by the threads of integrate(): what the check found (a BodyCheck), the
+  // kinetic energy, and the body's term of the mechanical energy (kinetic + gravitational; also
+  // written by body_energy_terms() at the start); per contact, its elastic energy. The sums over
   // them run serially in id order, so they are the same bits as one serial loop.
   std::vector<std::uint8_t> body_check;
-  std::vector<double> body_kinetic;
-  mutable std::vector<double> body_energy, contact_energy;
+  std::vector<double> body_kinetic, body_energy;
+  std::vector<double> contact_energy;
 
   double dt = 0.0;
   double time = 0.0;
@@ -277,7 +278,11 @@ struct World::Impl {
   }
   void start();
   double compute_auto_dt() const;
-  double mechanical_energy() const;
+  double body_energy_term(std::size_t i, double kinetic) const {
+    return kinetic - inertias[i].mass * dot(settings.gravity, states[i].position);
+  }
+  void body_energy_terms();
+  double mechanical_energy();
 
   // ---- stages -----------------------------------------------------------------------------
   void broad_phase();
@@ -492,22 +497,27 @@ double World::Impl::compute_auto_dt() const {
   return h;
 }
 
-double World::Impl::mechanical_energy() const {
-  // Kinetic + gravitational potential (relative to the origin) + elastic energy stored in the
-  // contacts (½ k δ² normal, ½ k_t |ξ|² tangential). The terms are evaluated by the threads and
-  // summed in id order, then contact order: the bits of one serial loop, for any thread count.
-  const int nt = thread_count();
+// The bodies' terms of the mechanical energy for the current states, where integrate() has not
+// written them (at the start).
+void World::Impl::body_energy_terms() {
   const auto nb = static_cast<std::int64_t>(states.size());
   body_energy.resize(states.size());
 #pragma omp parallel for schedule(static) \
-    num_threads(nt) if (static_cast <std::size_t>(nb) >= kParallelItems)
+    num_threads(thread_count()) if (static_cast <std::size_t>(nb) >= kParallelItems)
   for (std::int64_t ii = 0; ii < nb; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
-    body_energy[i] = active[i] && motions[i] == Motion::free
-                         ? tridem::kinetic_energy(states[i], inertias[i]) -
-                               inertias[i].mass * dot(settings.gravity, states[i].position)
-                         : 0.0;
+    if (active[i] && motions[i] == Motion::free)
+      body_energy[i] = body_energy_term(i, tridem::kinetic_energy(states[i], inertias[i]));
   }
+}
+
+double World::Impl::mechanical_energy() {
+  // Kinetic + gravitational potential (relative to the origin) of the free bodies, from their
+  // terms in body_energy (integrate() or body_energy_terms() wrote them for the current
+  // states), + elastic energy stored in the contacts (½ k δ² normal, ½ k_t |ξ|² tangential).
+  // The terms are evaluated by the threads and summed in id order, then contact order: the bits
+  // of one serial loop, for any thread count.
+  const int nt = thread_count();
   const auto nc = static_cast<std::int64_t>(contacts.size());
   contact_energy.resize(contacts.size());
 #pragma omp parallel for schedule(static) \
@@ -553,6 +563,7 @@ void World::Impl::start() {
          inertias[i].mass * g * (-dot(down, states[i].position) - lowest);
   }
   energy_reference = std::max(e, 1e-30);
+  body_energy_terms();
   previous_energy = mechanical_energy();
 }
 
@@ -1145,11 +1156,13 @@ StepStatus World::Impl::integrate() {
   const auto nb = static_cast<std::int64_t>(states.size());
   const double step_dt = dt;
   const Vec3 g = settings.gravity;
-  // Each free body is moved, then checked: a non-finite state, or outside the domain (removed
-  // below), else its kinetic energy is kept for the blow-up test.
+  // Each free body is moved, its kinetic energy (for the blow-up test) and its term of the
+  // energy budget are kept, and it is checked: a non-finite state, or outside the domain
+  // (removed below).
   enum BodyCheck : std::uint8_t { kFine, kNonFinite, kOutside };
   body_check.resize(states.size());
   body_kinetic.resize(states.size());
+  body_energy.resize(states.size());
   const Aabb& d = settings.domain;
 #pragma omp parallel for schedule(static) \
     num_threads(nt) if (static_cast <std::size_t>(nb) >= kParallelItems)
@@ -1160,15 +1173,15 @@ StepStatus World::Impl::integrate() {
     if (motions[i] != Motion::free) continue;
     BodyState& s = states[i];
     integrate_free(s, inertias[i], forces[i], torques[i], g, step_dt);
-    if (!is_finite(s.position) || !is_finite(s.velocity) || !is_finite(s.angular_velocity)) {
+    body_kinetic[i] = tridem::kinetic_energy(s, inertias[i]);
+    body_energy[i] = body_energy_term(i, body_kinetic[i]);
+    if (!is_finite(s.position) || !is_finite(s.velocity) || !is_finite(s.angular_velocity))
       body_check[i] = kNonFinite;
-    } else if (s.position.x < d.min.x || s.position.y < d.min.y || s.position.z < d.min.z ||
-               s.position.x > d.max.x || s.position.y > d.max.y || s.position.z > d.max.z) {
+    else if (s.position.x < d.min.x || s.position.y < d.min.y || s.position.z < d.min.z ||
+             s.position.x > d.max.x || s.position.y > d.max.y || s.position.z > d.max.z)
       body_check[i] = kOutside;
-    } else {
+    else
       body_check[i] = kFine;
-      body_kinetic[i] = tridem::kinetic_energy(s, inertias[i]);
-    }
   }
   ++steps;
   time = static_cast<double>(steps) * dt;
