@@ -234,9 +234,11 @@ struct World::Impl {
       w.triangle_boxes[t] =
           bounds(Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]});
     }
-    // The union of the triangles' boxes, in scalars that stay in registers (merged into w.box at
-    // every triangle, it was stored and reloaded at every triangle, since the box stores may
-    // alias it). The comparisons are merged()'s, operand for operand: the same bits.
+    // The union of the triangles' boxes, in scalars that stay in registers: merged() into w.box
+    // at every triangle, it was stored and reloaded at every triangle (the box stores may alias
+    // it), and merged() into a local Aabb it was spilled to the stack and reloaded in halves,
+    // which stalled store forwarding (2× the broad phase of the 10.8k hopper). The comparisons
+    // are merged()'s, operand for operand: the same bits.
     double lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf;
     for (const Aabb& b : w.triangle_boxes) {
       lx = lx < b.min.x ? lx : b.min.x;
