@@ -862,16 +862,30 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
       reach = merged(reach, sbox);
     }
     const auto hits = static_cast<std::uint32_t>(ts.scan_hits.size());
-    if (hits > 0 && wt.triangle_boxes.size() <= kBruteForceTriangles) {
-      // Small tree mesh: test the boxes directly. The tree query returns exactly the triangles
-      // whose local box overlaps the query box (every node's box is the exact union of its
-      // children's, so a triangle's ancestors all overlap when it does), so these are the same
-      // pairs. Only t whose world box overlaps `reach` can overlap an sbox (reach contains each
-      // exactly). Looping over a then b gives the canonical order with no sort.
+    if (hits > 0) {
+      // The tree's triangles that can meet an sbox: only t whose world box overlaps `reach` can
+      // overlap one (reach contains each exactly). A small tree mesh is tested box by box; a
+      // large one is queried once with the union of the carried sboxes, which contains each of
+      // them exactly, so every triangle the tree would return for one of them is among the hits
+      // (the tree returns exactly the triangles whose local box overlaps the query box: every
+      // node's box is the exact union of its children's), in ascending id order.
       const std::vector<Aabb>& local = body_local_boxes(tree);
       ts.tree_hits.clear();
-      for (std::uint32_t t = 0; t < wt.triangle_boxes.size(); ++t)
-        if (overlaps(reach, wt.triangle_boxes[t]) && near_plane_tree(t)) ts.tree_hits.push_back(t);
+      if (wt.triangle_boxes.size() <= kBruteForceTriangles) {
+        for (std::uint32_t t = 0; t < wt.triangle_boxes.size(); ++t)
+          if (overlaps(reach, wt.triangle_boxes[t]) && near_plane_tree(t))
+            ts.tree_hits.push_back(t);
+      } else {
+        Aabb local_reach = empty_aabb();
+        for (const Aabb& b : ts.scan_local) local_reach = merged(local_reach, b);
+        ts.triangles.clear();
+        body_bvh(tree).query(local_reach, ts.triangles);
+        for (const std::uint32_t t : ts.triangles)
+          if (overlaps(reach, wt.triangle_boxes[t]) && near_plane_tree(t))
+            ts.tree_hits.push_back(t);
+      }
+      // The pair test is the tree query's own (t's local box against the carried sbox) and the
+      // world boxes'. Looping over a then b gives the canonical order with no sort.
       auto hit = [&](std::uint32_t i, std::uint32_t t) {
         return overlaps(ts.scan_boxes[i], wt.triangle_boxes[t]) &&
                overlaps(local[t], ts.scan_local[i]) && slabs_meet(ts.scan_hits[i], t);
@@ -885,21 +899,6 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
           for (std::uint32_t i = 0; i < hits; ++i)
             if (hit(i, t)) ts.triangle_pairs.push_back({t, ts.scan_hits[i]});
       }
-    } else if (hits > 0) {
-      for (std::uint32_t i = 0; i < hits; ++i) {
-        const std::uint32_t s = ts.scan_hits[i];
-        ts.triangles.clear();
-        body_bvh(tree).query(ts.scan_local[i], ts.triangles);
-        for (std::uint32_t t : ts.triangles) {
-          if (!overlaps(ts.scan_boxes[i], wt.triangle_boxes[t]) || !slabs_meet(s, t)) continue;
-          ts.triangle_pairs.push_back(scan_a ? TrianglePair{s, t} : TrianglePair{t, s});
-        }
-      }
-      // Canonical order (a, b) whichever side was scanned.
-      std::sort(ts.triangle_pairs.begin(), ts.triangle_pairs.end(),
-                [](const TrianglePair& x, const TrianglePair& y) {
-                  return x.a != y.a ? x.a < y.a : x.b < y.b;
-                });
     }
     ts.tested += ts.triangle_pairs.size();
     ts.culled += all_pairs - ts.triangle_pairs.size();
