@@ -862,6 +862,44 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
       reach = merged(reach, sbox);
     }
     const auto hits = static_cast<std::uint32_t>(ts.scan_hits.size());
+    // The heights over t's plane of the scanned triangles' corners (of all the scanned body's
+    // vertices when they are fewer): true when they all lie beyond the limit on one side.
+    const auto& scan_tris = body_mesh(scan).triangles;
+    const auto& tree_tris = body_mesh(tree).triangles;
+    const bool all_vertices = ws.vertices.size() <= 3 * static_cast<std::size_t>(hits);
+    const double face_limit = [&] {
+      const Aabb both = merged(ws.box, wt.box);
+      const double size =
+          std::max({std::abs(both.min.x), std::abs(both.min.y), std::abs(both.min.z),
+                    std::abs(both.max.x), std::abs(both.max.y), std::abs(both.max.z)});
+      return eps + 1e-6 * eps + 1e-9 * size;
+    }();
+    auto beyond_face_plane = [&](std::uint32_t t) {
+      const Vec3& p0 = wt.vertices[tree_tris[t][0]];
+      const Vec3 e1 = wt.vertices[tree_tris[t][1]] - p0, e2 = wt.vertices[tree_tris[t][2]] - p0;
+      const Vec3 n = cross(e1, e2);
+      const double len = norm(n);
+      // A sliver's normal is only good to ~ε / sin(angle): with sin(angle) >= 1e-4 the heights
+      // are within ~1e-11 of the coordinates' size; thinner triangles are not tested.
+      if (!(len > 1e-4 * norm(e1) * norm(e2))) return false;
+      const Vec3 u = n / len;
+      double h_min = inf, h_max = -inf;
+      auto straddles = [&](const Vec3& v) {
+        const double h = dot(u, v - p0);
+        h_min = std::min(h_min, h);
+        h_max = std::max(h_max, h);
+        return h_min <= face_limit && h_max >= -face_limit;
+      };
+      if (all_vertices) {
+        for (const Vec3& v : ws.vertices)
+          if (straddles(v)) return false;
+      } else {
+        for (const std::uint32_t s : ts.scan_hits)
+          for (const std::uint32_t v : scan_tris[s])
+            if (straddles(ws.vertices[v])) return false;
+      }
+      return h_min > face_limit || h_max < -face_limit;
+    };
     if (hits > 0) {
       // The tree's triangles that can meet an sbox: only t whose world box overlaps `reach` can
       // overlap one (reach contains each exactly). A small tree mesh is tested box by box; a
@@ -884,6 +922,14 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
           if (overlaps(reach, wt.triangle_boxes[t]) && near_plane_tree(t))
             ts.tree_hits.push_back(t);
       }
+      // A tree triangle with every scanned triangle beyond its plane by more than the range,
+      // all on one side, is out of range of each of them (two triangles are at least as far
+      // apart as one is from the other's plane when it lies on one side of it): an obstacle's
+      // triangle with a particle wholly in front of it. The margin over the range (the slabs'
+      // limit) is orders of magnitude above the round-off of these heights and of the kernel's
+      // distance, so a dropped triangle is one the kernel would have put out of range.
+      if (settings.separating_planes && !ts.tree_hits.empty())
+        std::erase_if(ts.tree_hits, [&](std::uint32_t t) { return beyond_face_plane(t); });
       // The pair test is the tree query's own (t's local box against the carried sbox) and the
       // world boxes'. Looping over a then b gives the canonical order with no sort.
       auto hit = [&](std::uint32_t i, std::uint32_t t) {

@@ -165,6 +165,79 @@ TEST(Determinism, SeparatingPlanesChangeNoContact) {
   EXPECT_LT(tested_with, 0.7 * tested_without);
 }
 
+// The face-plane cull (an obstacle triangle with the whole particle beyond its plane) only drops
+// triangle pairs out of range: granulates thrown about in the SPEC §6 funnel, closed by a floor,
+// evolve bit for bit the same with and without the separating-plane culls, against the funnel of
+// 64 triangles (tested box by box) and against the same funnel cut into 256 (queried through its
+// tree). The funnel is not convex, so only the face planes cull its pairs.
+TEST(Determinism, FacePlanesOfObstaclesChangeNoContact) {
+  auto funnel = [](bool fine) {
+    TriangleMesh m = value(make_hopper(HopperParams{}));
+    if (!fine) return m;
+    std::vector<Triangle> soup;  // each triangle cut into four at its edges' midpoints
+    for (std::size_t t = 0; t < m.triangle_count(); ++t) {
+      const Triangle x = m.triangle(t);
+      const Vec3 ab = 0.5 * (x.a + x.b), bc = 0.5 * (x.b + x.c), ca = 0.5 * (x.c + x.a);
+      for (const Triangle& y : {Triangle{x.a, ab, ca}, Triangle{ab, x.b, bc}, Triangle{ca, bc, x.c},
+                                Triangle{ab, bc, ca}})
+        soup.push_back(y);
+    }
+    return weld(soup);
+  };
+  auto scene = [&](bool planes, bool fine) {
+    WorldSettings s;
+    s.threads = 1;
+    s.dt = 2e-6;
+    s.separating_planes = planes;
+    s.domain = {{-0.3, -0.3, -0.2}, {0.3, 0.3, 0.5}};
+    World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
+    BodyDesc hd;
+    hd.motion = Motion::fixed;
+    auto hopper = w.add_mesh_shape(funnel(fine), "hopper");
+    EXPECT_TRUE(hopper.has_value()) << (hopper ? "" : hopper.error().message);
+    EXPECT_EQ(w.shape_mesh(*hopper).triangle_count(), fine ? 256u : 64u);
+    EXPECT_TRUE(w.add_mesh(*hopper, hd).has_value());
+    add_floor(w, 0.3);  // closes the outlet
+    Random rng(31);
+    // 3 x 3 columns of 3 granulates inside the funnel (half-width 25 mm at the outlet, 53 mm at
+    // 50 mm), thrown at 2 m/s: the outer columns reach the walls within a few milliseconds.
+    for (int iz = 0; iz < 3; ++iz)
+      for (int iy = 0; iy < 3; ++iy)
+        for (int ix = 0; ix < 3; ++ix) {
+          BodyDesc d;
+          d.position = Vec3{(ix - 1) * 0.024, (iy - 1) * 0.024, 0.02 + iz * 0.024};
+          d.orientation = Quat::from_axis_angle(rng.unit_vector(), rng.uniform(0.0, 6.28));
+          d.velocity = rng.unit_vector() * 2.0;
+          d.angular_velocity = rng.unit_vector() * 20.0;
+          auto mesh = make_granulate({.radius = 0.0052,
+                                      .triangles = (ix + iy + iz) % 2 ? 10 : 20,
+                                      .seed = rng.next_u64()});
+          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
+          EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
+        }
+    return w;
+  };
+  for (const bool fine : {false, true}) {
+    SCOPED_TRACE(fine ? "256-triangle funnel" : "64-triangle funnel");
+    World with = scene(true, fine), without = scene(false, fine);
+    double tested_with = 0, tested_without = 0;
+    std::size_t wall_contacts = 0;
+    for (int i = 0; i < 6000; ++i) {
+      ASSERT_TRUE(with.step().ok());
+      ASSERT_TRUE(without.step().ok());
+      tested_with += static_cast<double>(with.stats().triangle_pairs_tested);
+      tested_without += static_cast<double>(without.stats().triangle_pairs_tested);
+      for (const Contact& c : with.contacts()) wall_contacts += c.a == 0 || c.b == 0;
+      if (i % 100 == 99)
+        ASSERT_EQ(with.state_hash(), without.state_hash()) << "after step " << i + 1;
+    }
+    EXPECT_GT(wall_contacts, 1000u);  // granulates strike and slide on the walls (4620)
+    // The cull is at work: most of the funnel's box-passing pairs are out of range (3–4 % of
+    // the triangle pairs are left).
+    EXPECT_LT(tested_with, 0.2 * tested_without);
+  }
+}
+
 // The triangle cache (a sphere's candidate triangles of a fixed mesh kept between steps) gives
 // the tree's own answer: spheres thrown about in the SPEC §6 funnel, closed by a floor, evolve
 // bit for bit the same with and without it, and most queries are answered from it.
