@@ -819,6 +819,28 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     const MeshWorld& ws = mesh_world[scan];
     const MeshWorld& wt = mesh_world[tree];
     const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
+    const Mat3 rt = transpose(to_matrix(states[tree].orientation));
+    const Vec3 tt = -(rt * states[tree].position);
+    // A large tree mesh (an obstacle) is queried once, with the scanned body's grown box carried
+    // into its frame and padded by 1e-9 of the coordinates' size, far above the round-off by
+    // which a carried triangle box could poke out of it: the hits hold every triangle the tree
+    // would return for any scanned triangle's box, in ascending id order. With none (most
+    // particles in a hopper, away from its walls) the pair has no candidate.
+    const bool large_tree = wt.triangle_boxes.size() > kBruteForceTriangles;
+    if (large_tree) {
+      const Aabb body = grown(ws.box, box_margin);
+      const Vec3& p = states[tree].position;
+      const double size =
+          std::max({std::abs(body.min.x), std::abs(body.min.y), std::abs(body.min.z),
+                    std::abs(body.max.x), std::abs(body.max.y), std::abs(body.max.z)}) +
+          std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+      ts.triangles.clear();
+      body_bvh(tree).query(grown(transformed(body, rt, tt), 1e-9 * size), ts.triangles);
+      if (ts.triangles.empty()) {
+        ts.culled += all_pairs;
+        return;
+      }
+    }
     // A plane between two convex meshes: no candidate when they are out of range of each other
     // (most pairs that pass the box test), else only the triangles near the plane.
     const Slabs slabs = separating_slabs(k, ts);
@@ -842,8 +864,6 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
                                       : scan_slab[s] - tree_slab[t] <= slabs.limit);
     };
     const Aabb tree_box = grown(wt.box, box_margin);
-    const Mat3 rt = transpose(to_matrix(states[tree].orientation));
-    const Vec3 tt = -(rt * states[tree].position);
     ts.triangle_pairs.clear();
     // A pair (s, t) is a candidate when s's box grown by the margin, sbox, overlaps the tree
     // body's grown box, t's box in the tree's frame overlaps sbox carried into that frame (the
@@ -903,24 +923,18 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     if (hits > 0) {
       // The tree's triangles that can meet an sbox: only t whose world box overlaps `reach` can
       // overlap one (reach contains each exactly). A small tree mesh is tested box by box; a
-      // large one is queried once with the union of the carried sboxes, which contains each of
-      // them exactly, so every triangle the tree would return for one of them is among the hits
-      // (the tree returns exactly the triangles whose local box overlaps the query box: every
-      // node's box is the exact union of its children's), in ascending id order.
+      // large one's are among the hits of its query above (the tree returns exactly the
+      // triangles whose local box overlaps the query box: every node's box is the exact union
+      // of its children's).
       const std::vector<Aabb>& local = body_local_boxes(tree);
       ts.tree_hits.clear();
-      if (wt.triangle_boxes.size() <= kBruteForceTriangles) {
-        for (std::uint32_t t = 0; t < wt.triangle_boxes.size(); ++t)
-          if (overlaps(reach, wt.triangle_boxes[t]) && near_plane_tree(t))
-            ts.tree_hits.push_back(t);
+      auto offer = [&](std::uint32_t t) {
+        if (overlaps(reach, wt.triangle_boxes[t]) && near_plane_tree(t)) ts.tree_hits.push_back(t);
+      };
+      if (large_tree) {
+        for (const std::uint32_t t : ts.triangles) offer(t);
       } else {
-        Aabb local_reach = empty_aabb();
-        for (const Aabb& b : ts.scan_local) local_reach = merged(local_reach, b);
-        ts.triangles.clear();
-        body_bvh(tree).query(local_reach, ts.triangles);
-        for (const std::uint32_t t : ts.triangles)
-          if (overlaps(reach, wt.triangle_boxes[t]) && near_plane_tree(t))
-            ts.tree_hits.push_back(t);
+        for (std::uint32_t t = 0; t < wt.triangle_boxes.size(); ++t) offer(t);
       }
       // A tree triangle with every scanned triangle beyond its plane by more than the range,
       // all on one side, is out of range of each of them (two triangles are at least as far
