@@ -941,8 +941,10 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
       // apart as one is from the other's plane when it lies on one side of it): an obstacle's
       // triangle with a particle wholly in front of it. The margin over the range (the slabs'
       // limit) is orders of magnitude above the round-off of these heights and of the kernel's
-      // distance, so a dropped triangle is one the kernel would have put out of range.
-      if (settings.separating_planes && !ts.tree_hits.empty())
+      // distance, so a dropped triangle is one the kernel would have put out of range. Only
+      // where no GJK plane culls (a body that is not convex): between two convex bodies the
+      // face planes drop 1.5 % more pairs and cost more than those pairs (measured).
+      if (settings.separating_planes && !slabs.active && !ts.tree_hits.empty())
         std::erase_if(ts.tree_hits, [&](std::uint32_t t) { return beyond_face_plane(t); });
       // The pair test is the tree query's own (t's local box against the carried sbox) and the
       // world boxes'. Looping over a then b gives the canonical order with no sort.
