@@ -193,6 +193,11 @@ struct World::Impl {
   double time = 0.0;
   std::uint64_t steps = 0;
   bool started = false;
+  // Whether this step's pair stages (narrow phase, force law) run in threads: not for a small
+  // scene of cheap pairs (fewer bodies than kParallelItems and no mesh–mesh pair), whose stages
+  // take ~0.1 ms, less than the second core costs in fork/join and in the state lines the two
+  // cores then exchange (docs/performance.md). Set by narrow_phase().
+  bool threaded_pairs = false;
   double energy_reference = 0.0;
   double penetration_limit = 0.0;
   // Margin by which boxes are grown before they are compared: ε, or with ε = 0 a small fraction
@@ -1019,7 +1024,12 @@ void World::Impl::narrow_phase() {
   // which costs ~0.5 µs when the two vCPUs sit on separate dies (docs/performance.md), while a
   // Verlet-list pair of a free fall is a box test of ~40 ns.
   const std::int64_t chunk = std::max<std::int64_t>(16, n / (64 * std::max(nt, 1)));
-#pragma omp parallel num_threads(nt) if (n >= kParallelPairs)
+  std::int64_t mesh_pairs = 0;
+  for (const Candidate& c : candidates)
+    mesh_pairs += kinds[c.a] == BodyKind::mesh && kinds[c.b] == BodyKind::mesh;
+  threaded_pairs =
+      n >= kParallelPairs && (states.size() >= kParallelItems || mesh_pairs >= kParallelPairs);
+#pragma omp parallel num_threads(nt) if (threaded_pairs)
   {
     ThreadScratch& ts = scratch[static_cast<std::size_t>(omp_get_thread_num())];
 #pragma omp for schedule(dynamic, chunk)
@@ -1120,7 +1130,8 @@ void World::Impl::compute_forces() {
   contact_torque_a.resize(contacts.size());
   contact_torque_b.resize(contacts.size());
   const double step_dt = dt;
-#pragma omp parallel for schedule(static, 64) num_threads(nt) if (n >= kParallelPairs)
+#pragma omp parallel for schedule(static, 64) \
+    num_threads(nt) if (threaded_pairs && n >= kParallelPairs)
   for (std::int64_t k = 0; k < n; ++k) {
     Contact& c = contacts[static_cast<std::size_t>(k)];
     const BodyState& sa = states[c.a];
