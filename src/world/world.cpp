@@ -53,6 +53,7 @@ struct MeshShape {
   Quat principal_rotation;       // source -> principal frame rotation (columns of principal_axes)
   double bounding_radius = 0.0;  // max |vertex| in the principal frame
   bool convex = false;           // every vertex on or behind every face plane
+  bool well_shaped = false;      // no sliver: see well_shaped()
 };
 
 // Per-body world geometry of a mesh body (recomputed each step for moving meshes).
@@ -124,6 +125,29 @@ std::vector<Aabb> local_boxes(const TriangleMesh& m) {
   return boxes;
 }
 
+// A triangle's normal made from any two of its edges is good to ~ε / sin(angle) of the angle
+// between them: with the sine of each of its angles at least this, to ~1e-12.
+constexpr double kSliverSine = 1e-4;
+bool well_shaped(const Triangle& x) {
+  const double ab = norm(x.b - x.a), bc = norm(x.c - x.b), ca = norm(x.a - x.c);
+  return norm(cross(x.b - x.a, x.c - x.a)) > kSliverSine * std::max({ab * ca, ab * bc, bc * ca});
+}
+// No sliver among the mesh's triangles (the face-plane cull of the narrow phase trusts the
+// normals of a scanned mesh's triangles through the kernel's distance).
+bool well_shaped(const TriangleMesh& m) {
+  for (std::size_t t = 0; t < m.triangle_count(); ++t)
+    if (!well_shaped(m.triangle(t))) return false;
+  return true;
+}
+
+// Above this many scanned triangles and this many tree triangles near them, a large tree mesh's
+// candidate pairs come from a tree query per scanned triangle instead of box tests of all of
+// them against all of them.
+constexpr std::size_t kPairsByTreeQuery = 32;
+
+// The face-plane cull tests at most this many vertices of the scanned body per tree triangle.
+constexpr std::size_t kFacePlaneVertices = 256;
+
 // Up to this many triangles in the queried mesh, the mesh–mesh candidate search tests boxes
 // directly instead of querying the tree (the same pairs: see narrow_pair).
 constexpr std::size_t kBruteForceTriangles = 64;
@@ -194,9 +218,10 @@ struct World::Impl {
   std::uint64_t steps = 0;
   bool started = false;
   // Whether this step's pair stages (narrow phase, force law) run in threads: not for a small
-  // scene of cheap pairs (fewer bodies than kParallelItems and no mesh–mesh pair), whose stages
-  // take ~0.1 ms, less than the second core costs in fork/join and in the state lines the two
-  // cores then exchange (docs/performance.md). Set by narrow_phase().
+  // scene of cheap pairs (fewer bodies than kParallelItems and fewer than kParallelPairs
+  // mesh–mesh pairs), whose stages take ~0.1 ms, less than the second core costs in fork/join
+  // and in the state lines the two cores then exchange (docs/performance.md). Set by
+  // narrow_phase(). Speed only: results do not depend on it.
   bool threaded_pairs = false;
   double energy_reference = 0.0;
   double penetration_limit = 0.0;
@@ -361,6 +386,7 @@ Result<ShapeId> World::add_mesh_shape(const TriangleMesh& mesh, std::string_view
     if (!surface) return Error{std::string(source) + ": " + check.defect};
   }
   s.source_mesh = mesh;
+  s.well_shaped = well_shaped(mesh);
   s.source_bvh = Bvh::build(mesh);
   s.source_boxes = local_boxes(mesh);
   if (s.solid) {
@@ -375,6 +401,7 @@ Result<ShapeId> World::add_mesh_shape(const TriangleMesh& mesh, std::string_view
     s.principal_bvh = Bvh::build(s.principal);
     s.principal_boxes = local_boxes(s.principal);
     s.convex = is_convex(mesh);
+    s.well_shaped = s.well_shaped && well_shaped(s.principal);
   }
   impl_->shapes.push_back(std::move(s));
   return static_cast<ShapeId>(impl_->shapes.size() - 1);
@@ -892,6 +919,13 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     const auto& scan_tris = body_mesh(scan).triangles;
     const auto& tree_tris = body_mesh(tree).triangles;
     const bool all_vertices = ws.vertices.size() <= 3 * static_cast<std::size_t>(hits);
+    // Where no GJK plane culls (a body that is not convex: between two convex bodies the face
+    // planes drop 1.5 % more pairs and cost more than those pairs, measured), for a scanned body
+    // without slivers (the kernel's distance is then as good as the heights) and of few enough
+    // vertices to test per tree triangle.
+    const bool face_planes =
+        settings.separating_planes && !slabs.active && shapes[body_shape[scan]].well_shaped &&
+        std::min(ws.vertices.size(), 3 * static_cast<std::size_t>(hits)) <= kFacePlaneVertices;
     const double face_limit = [&] {
       const Aabb both = merged(ws.box, wt.box);
       const double size =
@@ -901,13 +935,12 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     }();
     auto beyond_face_plane = [&](std::uint32_t t) {
       const Vec3& p0 = wt.vertices[tree_tris[t][0]];
-      const Vec3 e1 = wt.vertices[tree_tris[t][1]] - p0, e2 = wt.vertices[tree_tris[t][2]] - p0;
-      const Vec3 n = cross(e1, e2);
-      const double len = norm(n);
-      // A sliver's normal is only good to ~ε / sin(angle): with sin(angle) >= 1e-4 the heights
-      // are within ~1e-11 of the coordinates' size; thinner triangles are not tested.
-      if (!(len > 1e-4 * norm(e1) * norm(e2))) return false;
-      const Vec3 u = n / len;
+      const Triangle tri{p0, wt.vertices[tree_tris[t][1]], wt.vertices[tree_tris[t][2]]};
+      // A sliver's normal is noise: with every angle's sine at least kSliverSine the heights are
+      // within ~1e-11 of the coordinates' size; thinner triangles are not tested.
+      if (!well_shaped(tri)) return false;
+      const Vec3 n = cross(tri.b - p0, tri.c - p0);
+      const Vec3 u = n / norm(n);
       double h_min = inf, h_max = -inf;
       auto straddles = [&](const Vec3& v) {
         const double h = dot(u, v - p0);
@@ -946,10 +979,8 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
       // apart as one is from the other's plane when it lies on one side of it): an obstacle's
       // triangle with a particle wholly in front of it. The margin over the range (the slabs'
       // limit) is orders of magnitude above the round-off of these heights and of the kernel's
-      // distance, so a dropped triangle is one the kernel would have put out of range. Only
-      // where no GJK plane culls (a body that is not convex): between two convex bodies the
-      // face planes drop 1.5 % more pairs and cost more than those pairs (measured).
-      if (settings.separating_planes && !slabs.active && !ts.tree_hits.empty())
+      // distance, so a dropped triangle is one the kernel would have put out of range.
+      if (face_planes && !ts.tree_hits.empty())
         std::erase_if(ts.tree_hits, [&](std::uint32_t t) { return beyond_face_plane(t); });
       // The pair test is the tree query's own (t's local box against the carried sbox) and the
       // world boxes'. Looping over a then b gives the canonical order with no sort.
@@ -957,7 +988,25 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
         return overlaps(ts.scan_boxes[i], wt.triangle_boxes[t]) &&
                overlaps(local[t], ts.scan_local[i]) && slabs_meet(ts.scan_hits[i], t);
       };
-      if (scan_a) {
+      if (large_tree && hits > kPairsByTreeQuery && ts.tree_hits.size() > kPairsByTreeQuery) {
+        // Many on both sides (two large meshes): hits × tree_hits box tests would cost more
+        // than a tree query per scanned triangle, whose hits (the same test as `hit`'s second)
+        // are kept when they are among tree_hits; then the canonical order by a sort.
+        for (std::uint32_t i = 0; i < hits; ++i) {
+          ts.triangles.clear();
+          body_bvh(tree).query(ts.scan_local[i], ts.triangles);
+          for (const std::uint32_t t : ts.triangles) {
+            if (!std::binary_search(ts.tree_hits.begin(), ts.tree_hits.end(), t) || !hit(i, t))
+              continue;
+            ts.triangle_pairs.push_back(scan_a ? TrianglePair{ts.scan_hits[i], t}
+                                               : TrianglePair{t, ts.scan_hits[i]});
+          }
+        }
+        std::sort(ts.triangle_pairs.begin(), ts.triangle_pairs.end(),
+                  [](const TrianglePair& x, const TrianglePair& y) {
+                    return x.a != y.a ? x.a < y.a : x.b < y.b;
+                  });
+      } else if (scan_a) {
         for (std::uint32_t i = 0; i < hits; ++i)
           for (const std::uint32_t t : ts.tree_hits)
             if (hit(i, t)) ts.triangle_pairs.push_back({ts.scan_hits[i], t});
@@ -1024,11 +1073,14 @@ void World::Impl::narrow_phase() {
   // which costs ~0.5 µs when the two vCPUs sit on separate dies (docs/performance.md), while a
   // Verlet-list pair of a free fall is a box test of ~40 ns.
   const std::int64_t chunk = std::max<std::int64_t>(16, n / (64 * std::max(nt, 1)));
-  std::int64_t mesh_pairs = 0;
-  for (const Candidate& c : candidates)
-    mesh_pairs += kinds[c.a] == BodyKind::mesh && kinds[c.b] == BodyKind::mesh;
-  threaded_pairs =
-      n >= kParallelPairs && (states.size() >= kParallelItems || mesh_pairs >= kParallelPairs);
+  threaded_pairs = n >= kParallelPairs && states.size() >= kParallelItems;
+  if (n >= kParallelPairs && !threaded_pairs) {
+    std::int64_t mesh_pairs = 0;
+    for (std::size_t k = 0; k < candidates.size() && mesh_pairs < kParallelPairs; ++k)
+      mesh_pairs +=
+          kinds[candidates[k].a] == BodyKind::mesh && kinds[candidates[k].b] == BodyKind::mesh;
+    threaded_pairs = mesh_pairs >= kParallelPairs;
+  }
 #pragma omp parallel num_threads(nt) if (threaded_pairs)
   {
     ThreadScratch& ts = scratch[static_cast<std::size_t>(omp_get_thread_num())];

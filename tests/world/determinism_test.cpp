@@ -172,17 +172,7 @@ TEST(Determinism, SeparatingPlanesChangeNoContact) {
 // tree). The funnel is not convex, so only the face planes cull its pairs.
 TEST(Determinism, FacePlanesOfObstaclesChangeNoContact) {
   auto funnel = [](bool fine) {
-    TriangleMesh m = value(make_hopper(HopperParams{}));
-    if (!fine) return m;
-    std::vector<Triangle> soup;  // each triangle cut into four at its edges' midpoints
-    for (std::size_t t = 0; t < m.triangle_count(); ++t) {
-      const Triangle x = m.triangle(t);
-      const Vec3 ab = 0.5 * (x.a + x.b), bc = 0.5 * (x.b + x.c), ca = 0.5 * (x.c + x.a);
-      for (const Triangle& y : {Triangle{x.a, ab, ca}, Triangle{ab, x.b, bc}, Triangle{ca, bc, x.c},
-                                Triangle{ab, bc, ca}})
-        soup.push_back(y);
-    }
-    return weld(soup);
+    return test::subdivided(value(make_hopper(HopperParams{})), fine ? 1 : 0);
   };
   auto scene = [&](bool planes, bool fine) {
     WorldSettings s;

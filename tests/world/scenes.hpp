@@ -26,6 +26,23 @@ inline Material material(double k = 1e4, double zeta = 0.1, double mu = 0.5, dou
   return m;
 }
 
+// The mesh with each triangle cut into four at its edges' midpoints, `times` times (4^times as
+// many triangles; shared edges get the same midpoint, so a closed mesh stays closed).
+inline TriangleMesh subdivided(TriangleMesh m, int times) {
+  for (int k = 0; k < times; ++k) {
+    std::vector<Triangle> soup;
+    for (std::size_t t = 0; t < m.triangle_count(); ++t) {
+      const Triangle x = m.triangle(t);
+      const Vec3 ab = 0.5 * (x.a + x.b), bc = 0.5 * (x.b + x.c), ca = 0.5 * (x.c + x.a);
+      for (const Triangle& y : {Triangle{x.a, ab, ca}, Triangle{ab, x.b, bc}, Triangle{ca, bc, x.c},
+                                Triangle{ab, bc, ca}})
+        soup.push_back(y);
+    }
+    m = weld(soup);
+  }
+  return m;
+}
+
 // A world with the given settings and material 0.
 inline World make_world(WorldSettings s, const Material& m = material()) {
   World w(s);

@@ -225,5 +225,134 @@ TEST(World, ContactSearchMatchesABruteForceOracle) {
   EXPECT_GT(p.total(), 0.0);
 }
 
+TEST(World, LargeMeshesAgainstAFineObstacleMatchABruteForceOracle) {
+  // Icospheres of 320 triangles at random gaps from the inner walls of the SPEC §6 funnel cut
+  // into 16 384 triangles, and from each other: pairs of large meshes, whose candidate pairs come
+  // from a tree query per scanned triangle. Without the separating-plane culls the triangle
+  // pairs tested are exactly the candidates of the box tests (counted by brute force); every
+  // icosphere within ε of the funnel (exact distance over all triangle pairs) has a contact and
+  // no other has, and the deepest contact's penetration is ε − d with d that distance. With the
+  // culls (the funnel's face planes, GJK between the icospheres) the contacts are the same bits.
+  const HopperParams hp;
+  constexpr double kRadius = 0.015;
+  auto scene = [&](bool planes) {
+    WorldSettings s;
+    s.gravity = {0, 0, 0};
+    // One step of 1e-12 s moves a ball by ~(kε/m) dt² ~ 1e-21 m, below the last bit of its
+    // coordinates: the contacts are those of the poses read back after the step.
+    s.dt = 1e-12;
+    s.penetration_limit = 1.0;
+    s.separating_planes = planes;
+    World w = test::make_world(s);
+    BodyDesc hd;
+    hd.motion = Motion::fixed;
+    auto hopper = w.add_mesh_shape(test::subdivided(value(make_hopper(hp)), 4), "hopper");
+    EXPECT_TRUE(hopper.has_value());
+    EXPECT_EQ(w.shape_mesh(*hopper).triangle_count(), 64u * 256u);
+    EXPECT_EQ(*w.add_mesh(*hopper, hd), 0u);
+    auto ball = w.add_mesh_shape(value(make_icosphere(kRadius, 2)), "ball");
+    EXPECT_TRUE(ball.has_value());
+    const double eps = s.contact_range;
+    const double slope = 0.5 * (hp.top_width - hp.outlet_width) / hp.height;  // inner faces
+    Random rng(11);
+    for (int i = 0; i < 12; ++i) {
+      // Against the inner face x = a(z) of the +x wall, turned to one of the four walls, at a
+      // gap of −0.3 ε .. 1.5 ε along its inward normal (the icosphere lies within its sphere).
+      const double z = rng.uniform(0.04, 0.1);
+      const double a = 0.5 * hp.outlet_width + slope * z;
+      const Vec3 n = normalized(Vec3{-1.0, 0.0, slope});
+      const Vec3 p = Vec3{a, rng.uniform(-0.4 * a, 0.4 * a), z} +
+                     n * (kRadius + rng.uniform(-0.3 * eps, 1.5 * eps));
+      BodyDesc d;
+      d.position = rotate(Quat::from_axis_angle({0, 0, 1}, 0.5 * M_PI * (i % 4)), p);
+      d.orientation = Quat::from_axis_angle(rng.unit_vector(), rng.uniform(0, 6.3));
+      EXPECT_TRUE(w.add_mesh(*ball, d).has_value());
+    }
+    (void)w.step();
+    return w;
+  };
+  World w = scene(false), culled = scene(true);
+  const double eps = w.settings().contact_range;  // also the candidate boxes' margin
+  auto tris = [&](BodyId b) {
+    std::vector<Triangle> out;
+    const std::vector<Vec3> v = w.world_vertices(b);
+    for (const auto& t : w.shape_mesh(w.shape(b)).triangles)
+      out.push_back({v[t[0]], v[t[1]], v[t[2]]});
+    return out;
+  };
+  std::vector<std::vector<Triangle>> world(w.body_count());
+  std::vector<std::vector<Aabb>> boxes(w.body_count()), local(w.body_count());
+  for (BodyId b = 0; b < w.body_count(); ++b) {
+    world[b] = tris(b);
+    for (const Triangle& t : world[b]) boxes[b].push_back(bounds(t));
+    // The body frame's boxes: a free body's principal frame (shape_mesh); the funnel's own
+    // frame, which is the world's (fixed at the origin, unrotated: its world vertices are its
+    // mesh's to the bit).
+    if (b == 0) {
+      local[b] = boxes[b];
+    } else {
+      const TriangleMesh& m = w.shape_mesh(w.shape(b));
+      for (std::size_t t = 0; t < m.triangle_count(); ++t)
+        local[b].push_back(bounds(m.triangle(t)));
+    }
+  }
+  // The candidates: s of the body with fewer triangles, t of the other; s's box grown by the
+  // margin meets the other's grown box and t's world box, and t's body-frame box meets it
+  // carried into that frame.
+  std::size_t candidates = 0;
+  for (BodyId a = 0; a < w.body_count(); ++a)
+    for (BodyId b = a + 1; b < w.body_count(); ++b) {
+      const BodyId scan = boxes[a].size() <= boxes[b].size() ? a : b, tree = scan == a ? b : a;
+      Aabb tree_box = empty_aabb();
+      for (const Aabb& x : boxes[tree]) tree_box = merged(tree_box, x);
+      tree_box = grown(tree_box, eps);
+      const Mat3 rt = transpose(to_matrix(w.state(tree).orientation));
+      const Vec3 tt = -(rt * w.state(tree).position);
+      for (const Aabb& x : boxes[scan]) {
+        const Aabb sbox = grown(x, eps);
+        if (!overlaps(sbox, tree_box)) continue;
+        const Aabb carried = transformed(sbox, rt, tt);
+        for (std::size_t t = 0; t < boxes[tree].size(); ++t)
+          candidates += overlaps(local[tree][t], carried) && overlaps(boxes[tree][t], sbox);
+      }
+    }
+  EXPECT_EQ(w.stats().triangle_pairs_tested, candidates);
+  // The culls drop the pairs of the balls beyond the range (7235 of the 9346 are left here:
+  // most balls are in range).
+  EXPECT_LT(culled.stats().triangle_pairs_tested, 0.9 * static_cast<double>(candidates));
+  std::size_t touching = 0;
+  for (BodyId b = 1; b < w.body_count(); ++b) {
+    // The exact distance to the funnel over all triangle pairs (pairs whose boxes are ε apart
+    // cannot be nearer than ε, so they are skipped).
+    double d = 1e9;
+    for (const Triangle& x : world[b])
+      for (std::size_t t = 0; t < world[0].size(); ++t)
+        if (overlaps(grown(bounds(x), eps), boxes[0][t]))
+          d = std::min(d, closest_points(x, world[0][t]).distance);
+    double deepest = -1e9;
+    bool found = false;
+    for (const Contact& c : w.contacts())
+      if (c.a == 0 && c.b == b) found = true, deepest = std::max(deepest, c.penetration);
+    SCOPED_TRACE("ball " + std::to_string(b) + ", distance " + std::to_string(d));
+    EXPECT_EQ(found, d < eps);
+    touching += d < eps;
+    // Apart but in range: the deepest patch's gap is the pairs' least distance (the kernel's
+    // distance is the reference's bit for bit); ε − d rounds by ulp(ε) ~ 2e-19.
+    if (d > 0 && d < eps) EXPECT_NEAR(deepest, eps - d, 1e-18);
+  }
+  EXPECT_GE(touching, 4u);
+  EXPECT_LE(touching, 10u);
+  ASSERT_EQ(culled.contacts().size(), w.contacts().size());
+  for (std::size_t k = 0; k < w.contacts().size(); ++k) {
+    const Contact &x = w.contacts()[k], &y = culled.contacts()[k];
+    EXPECT_EQ(x.a, y.a);
+    EXPECT_EQ(x.b, y.b);
+    EXPECT_EQ(x.point, y.point);
+    EXPECT_EQ(x.normal, y.normal);
+    EXPECT_EQ(x.penetration, y.penetration);
+    EXPECT_EQ(x.area, y.area);
+  }
+}
+
 }  // namespace
 }  // namespace tridem
