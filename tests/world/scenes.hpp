@@ -43,6 +43,15 @@ inline TriangleMesh subdivided(TriangleMesh m, int times) {
   return m;
 }
 
+// A body's triangles in world coordinates (its body-frame mesh posed as the world poses it).
+inline std::vector<Triangle> world_triangles(const World& w, BodyId b) {
+  std::vector<Triangle> out;
+  const std::vector<Vec3> v = w.world_vertices(b);
+  for (const auto& t : w.shape_mesh(w.shape(b)).triangles)
+    out.push_back({v[t[0]], v[t[1]], v[t[2]]});
+  return out;
+}
+
 // A world with the given settings and material 0.
 inline World make_world(WorldSettings s, const Material& m = material()) {
   World w(s);

@@ -187,13 +187,7 @@ TEST(World, ContactSearchMatchesABruteForceOracle) {
   const double eps = s.contact_range;
   std::set<std::pair<BodyId, BodyId>> found, expected;
   for (const Contact& c : w.contacts()) found.insert(std::minmax(c.a, c.b));
-  auto tris = [&](BodyId b) {
-    std::vector<Triangle> out;
-    const std::vector<Vec3> v = w.world_vertices(b);
-    for (const auto& t : w.shape_mesh(w.shape(b)).triangles)
-      out.push_back({v[t[0]], v[t[1]], v[t[2]]});
-    return out;
-  };
+  auto tris = [&](BodyId b) { return test::world_triangles(w, b); };
   // The floor is fixed (its frame is the mesh's own), the others free (principal frames):
   // world_vertices handles both.
   for (BodyId a = 0; a < w.body_count(); ++a)
@@ -273,13 +267,7 @@ TEST(World, LargeMeshesAgainstAFineObstacleMatchABruteForceOracle) {
   };
   World w = scene(false), culled = scene(true);
   const double eps = w.settings().contact_range;  // also the candidate boxes' margin
-  auto tris = [&](BodyId b) {
-    std::vector<Triangle> out;
-    const std::vector<Vec3> v = w.world_vertices(b);
-    for (const auto& t : w.shape_mesh(w.shape(b)).triangles)
-      out.push_back({v[t[0]], v[t[1]], v[t[2]]});
-    return out;
-  };
+  auto tris = [&](BodyId b) { return test::world_triangles(w, b); };
   std::vector<std::vector<Triangle>> world(w.body_count());
   std::vector<std::vector<Aabb>> boxes(w.body_count()), local(w.body_count());
   for (BodyId b = 0; b < w.body_count(); ++b) {
