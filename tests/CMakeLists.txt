@@ -83,3 +83,4 @@ if(TRIDEM_SANITIZE AND TRIDEM_BUILD_APPS)
   set_tests_properties(cli.mesh_commands cli.run_command cli.study_command PROPERTIES
     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0")
 endif()
+tridem_add_test(allocation_test world/allocation_test.cpp)

@@ -1,0 +1,81 @@
+// Issue 6: no allocation inside a step. Once the per-step buffers have grown to what a scene
+// needs, a step allocates nothing: every stage reuses the world's and the threads' scratch.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "scenes.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace tridem {
+namespace {
+
+using test::value;
+
+// Spheres and granulates thrown into the SPEC §6 funnel, closed by a floor: after 0.2 s (the pile
+// forming: contacts made and broken every step), almost every step allocates nothing. A scratch
+// buffer that grows to a new high-water mark (a pair with more elements than any before, more
+// candidates) allocates once: 11 of the next 3000 steps do, 25 allocations in all. Any stage that
+// allocated per step would make every step count.
+TEST(Allocation, AStepAllocatesNothingOnceItsBuffersHaveGrown) {
+  WorldSettings s;
+  s.threads = 1;
+  s.dt = 1e-5;
+  s.domain = {{-0.3, -0.3, -0.2}, {0.3, 0.3, 0.5}};
+  World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
+  BodyDesc hd;
+  hd.motion = Motion::fixed;
+  auto hopper = w.add_mesh_shape(value(make_hopper(HopperParams{})), "hopper");
+  ASSERT_TRUE(w.add_mesh(*hopper, hd).has_value());
+  test::add_floor(w, 0.3);
+  Random rng(3);
+  for (int iz = 0; iz < 4; ++iz)
+    for (int iy = 0; iy < 3; ++iy)
+      for (int ix = 0; ix < 3; ++ix) {
+        BodyDesc d;
+        d.position = Vec3{(ix - 1) * 0.024, (iy - 1) * 0.024, 0.02 + iz * 0.024};
+        d.orientation = Quat::from_axis_angle(rng.unit_vector(), rng.uniform(0.0, 6.28));
+        d.velocity = rng.unit_vector() * 0.5;
+        if ((ix + iy + iz) % 2) {
+          auto mesh = make_granulate({.radius = 0.0052, .triangles = 20, .seed = rng.next_u64()});
+          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
+          ASSERT_TRUE(w.add_mesh(*shape, d).has_value());
+        } else {
+          ASSERT_TRUE(w.add_sphere(0.005, d).has_value());
+        }
+      }
+  for (int i = 0; i < 20000; ++i) ASSERT_TRUE(w.step().ok());
+  const long before = g_allocations.load();
+  std::size_t contacts = 0, allocating_steps = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const long at = g_allocations.load();
+    ASSERT_TRUE(w.step().ok());
+    allocating_steps += g_allocations.load() != at;
+    contacts += w.contacts().size();
+  }
+  EXPECT_GT(contacts, 3000u * 10u);  // the pile is in contact throughout (~18 per step)
+  EXPECT_LE(allocating_steps, 30u);
+  EXPECT_LE(g_allocations.load() - before, 100);
+}
+
+}  // namespace
+}  // namespace tridem
