@@ -25,17 +25,7 @@
 #include "tridem/math/quat.hpp"
 #include "tridem/math/random.hpp"
 
-// Every global allocation is counted, so that "no allocation after warm-up" is a test.
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "../counting_new.hpp"
 
 namespace tridem {
 namespace {

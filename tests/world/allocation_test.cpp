@@ -2,29 +2,8 @@
 // needs, a step allocates nothing: every stage reuses the world's and the threads' scratch.
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
+#include "../counting_new.hpp"
 #include "scenes.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace tridem {
 namespace {
@@ -42,10 +21,7 @@ TEST(Allocation, AStepAllocatesNothingOnceItsBuffersHaveGrown) {
   s.dt = 1e-5;
   s.domain = {{-0.3, -0.3, -0.2}, {0.3, 0.3, 0.5}};
   World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
-  BodyDesc hd;
-  hd.motion = Motion::fixed;
-  auto hopper = w.add_mesh_shape(value(make_hopper(HopperParams{})), "hopper");
-  ASSERT_TRUE(w.add_mesh(*hopper, hd).has_value());
+  test::add_obstacle(w, value(make_hopper(HopperParams{})), "hopper");
   test::add_floor(w, 0.3);
   Random rng(3);
   for (int iz = 0; iz < 4; ++iz)

@@ -181,12 +181,8 @@ TEST(Determinism, FacePlanesOfObstaclesChangeNoContact) {
     s.separating_planes = planes;
     s.domain = {{-0.3, -0.3, -0.2}, {0.3, 0.3, 0.5}};
     World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
-    BodyDesc hd;
-    hd.motion = Motion::fixed;
-    auto hopper = w.add_mesh_shape(funnel(fine), "hopper");
-    EXPECT_TRUE(hopper.has_value()) << (hopper ? "" : hopper.error().message);
-    EXPECT_EQ(w.shape_mesh(*hopper).triangle_count(), fine ? 256u : 64u);
-    EXPECT_TRUE(w.add_mesh(*hopper, hd).has_value());
+    const BodyId hopper = test::add_obstacle(w, funnel(fine), "hopper");
+    EXPECT_EQ(w.shape_mesh(w.shape(hopper)).triangle_count(), fine ? 256u : 64u);
     add_floor(w, 0.3);  // closes the outlet
     Random rng(31);
     // 3 x 3 columns of 3 granulates inside the funnel (half-width 25 mm at the outlet, 53 mm at
@@ -239,10 +235,7 @@ TEST(Determinism, TriangleCacheChangesNoContact) {
     s.triangle_cache = cache;
     s.domain = {{-0.3, -0.3, -0.2}, {0.3, 0.3, 0.5}};
     World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
-    BodyDesc hd;
-    hd.motion = Motion::fixed;
-    auto hopper = w.add_mesh_shape(value(make_hopper(HopperParams{})), "hopper");
-    EXPECT_TRUE(w.add_mesh(*hopper, hd).has_value());
+    test::add_obstacle(w, value(make_hopper(HopperParams{})), "hopper");
     add_floor(w, 0.3, 30);  // 1 cm squares; closes the outlet: the spheres pile up on it
     Random rng(5);
     // 3 x 3 columns of 6, inside the funnel (half-width 25 mm at the outlet, 53 mm at 50 mm).

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "tridem/tridem.hpp"
 
@@ -60,19 +61,24 @@ inline World make_world(WorldSettings s, const Material& m = material()) {
   return w;
 }
 
+// A fixed obstacle: the mesh where it is (its frame is the world's).
+inline BodyId add_obstacle(World& w, const TriangleMesh& mesh, const std::string& name) {
+  auto shape = w.add_mesh_shape(mesh, name);
+  EXPECT_TRUE(shape.has_value()) << (shape ? "" : shape.error().message);
+  BodyDesc d;
+  d.name = name;
+  d.motion = Motion::fixed;
+  auto id = w.add_mesh(*shape, d);
+  EXPECT_TRUE(id.has_value()) << (id ? "" : id.error().message);
+  return *id;
+}
+
 // A fixed floor plate with its top face in z = 0: width x depth, `divisions` per face edge
 // (divisions = 1 gives the 12-triangle box: the top face is one triangle pair).
 inline BodyId add_floor(World& w, double size = 1.0, int divisions = 1) {
   TriangleMesh plate = value(make_box({size, size, 0.1}, divisions));
   scale_and_translate(plate, 1.0, {0, 0, -0.05});
-  auto shape = w.add_mesh_shape(plate, "floor");
-  EXPECT_TRUE(shape.has_value()) << (shape ? "" : shape.error().message);
-  BodyDesc d;
-  d.name = "floor";
-  d.motion = Motion::fixed;
-  auto id = w.add_mesh(*shape, d);
-  EXPECT_TRUE(id.has_value()) << (id ? "" : id.error().message);
-  return *id;
+  return add_obstacle(w, plate, "floor");
 }
 
 // A free cube of edge `edge`, centre at `centre`.

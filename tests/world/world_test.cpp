@@ -238,12 +238,10 @@ TEST(World, LargeMeshesAgainstAFineObstacleMatchABruteForceOracle) {
     s.penetration_limit = 1.0;
     s.separating_planes = planes;
     World w = test::make_world(s);
-    BodyDesc hd;
-    hd.motion = Motion::fixed;
-    auto hopper = w.add_mesh_shape(test::subdivided(value(make_hopper(hp)), 4), "hopper");
-    EXPECT_TRUE(hopper.has_value());
-    EXPECT_EQ(w.shape_mesh(*hopper).triangle_count(), 64u * 256u);
-    EXPECT_EQ(*w.add_mesh(*hopper, hd), 0u);
+    const BodyId hopper =
+        test::add_obstacle(w, test::subdivided(value(make_hopper(hp)), 4), "hopper");
+    EXPECT_EQ(hopper, 0u);
+    EXPECT_EQ(w.shape_mesh(w.shape(hopper)).triangle_count(), 64u * 256u);
     auto ball = w.add_mesh_shape(value(make_icosphere(kRadius, 2)), "ball");
     EXPECT_TRUE(ball.has_value());
     const double eps = s.contact_range;
