@@ -140,6 +140,19 @@ bool well_shaped(const TriangleMesh& m) {
   return true;
 }
 
+// The largest absolute coordinate of a box: the size against which round-off is measured.
+double max_abs(const Aabb& b) {
+  return std::max({std::abs(b.min.x), std::abs(b.min.y), std::abs(b.min.z), std::abs(b.max.x),
+                   std::abs(b.max.y), std::abs(b.max.z)});
+}
+
+// The threshold of the separating-plane culls (the GJK slabs and the face planes) for two bodies
+// in boxes a and b: the range plus 1e-6 of it plus 1e-9 of the coordinates' size, orders of
+// magnitude above the round-off of the heights and of the kernel's distance.
+double cull_limit(double range, const Aabb& a, const Aabb& b) {
+  return range + 1e-6 * range + 1e-9 * max_abs(merged(a, b));
+}
+
 // Above this many scanned triangles and this many tree triangles near them, a large tree mesh's
 // candidate pairs come from a tree query per scanned triangle instead of box tests of all of
 // them against all of them.
@@ -696,11 +709,7 @@ Slabs World::Impl::separating_slabs(std::uint32_t k, ThreadScratch& ts) {
     guess = previous_plane_normals[pk];
   else if (!ts.previous.empty())
     guess = -ts.previous.front().normal;
-  const Aabb both = merged(wa.box, wb.box);
-  const double size = std::max({std::abs(both.min.x), std::abs(both.min.y), std::abs(both.min.z),
-                                std::abs(both.max.x), std::abs(both.max.y), std::abs(both.max.z)});
-  const double range = settings.contact_range;
-  out.limit = range + 1e-6 * range + 1e-9 * size;
+  out.limit = cull_limit(settings.contact_range, wa.box, wb.box);
   // GJK may stop as soon as the pair is known to be out of range, and need not pin the plane
   // down further than 1e-4 of the squared distance (the slabs are then looser by ~5e-5 of it).
   const Separation sep = separate(wa.vertices, wb.vertices, origin, guess, out.limit, 1e-4);
@@ -862,10 +871,7 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     if (large_tree) {
       const Aabb body = grown(ws.box, box_margin);
       const Vec3& p = states[tree].position;
-      const double size =
-          std::max({std::abs(body.min.x), std::abs(body.min.y), std::abs(body.min.z),
-                    std::abs(body.max.x), std::abs(body.max.y), std::abs(body.max.z)}) +
-          std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+      const double size = max_abs(body) + std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
       ts.triangles.clear();
       body_bvh(tree).query(grown(transformed(body, rt, tt), 1e-9 * size), ts.triangles);
       if (ts.triangles.empty()) {
@@ -926,13 +932,7 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     const bool face_planes =
         settings.separating_planes && !slabs.active && shapes[body_shape[scan]].well_shaped &&
         std::min(ws.vertices.size(), 3 * static_cast<std::size_t>(hits)) <= kFacePlaneVertices;
-    const double face_limit = [&] {
-      const Aabb both = merged(ws.box, wt.box);
-      const double size =
-          std::max({std::abs(both.min.x), std::abs(both.min.y), std::abs(both.min.z),
-                    std::abs(both.max.x), std::abs(both.max.y), std::abs(both.max.z)});
-      return eps + 1e-6 * eps + 1e-9 * size;
-    }();
+    const double face_limit = face_planes ? cull_limit(eps, ws.box, wt.box) : 0.0;
     auto beyond_face_plane = [&](std::uint32_t t) {
       const Vec3& p0 = wt.vertices[tree_tris[t][0]];
       const Triangle tri{p0, wt.vertices[tree_tris[t][1]], wt.vertices[tree_tris[t][2]]};
