@@ -15,6 +15,7 @@ namespace {
 
 using narrow_phase_detail::Element;
 using narrow_phase_detail::ElementKind;
+using narrow_phase_detail::FarTriangle;
 using narrow_phase_detail::MatchCandidate;
 
 // Elements (and patches) whose normals are within 60 degrees may merge (or continue).
@@ -559,6 +560,35 @@ bool have_boxes(const MeshView& m) {
   return !m.triangle_boxes.empty() && m.triangle_boxes.size() == m.triangles.size();
 }
 
+// Is p more than `limit` in front of the plane of t, whose area normal (pointing to the front) is
+// n? Then every point of t is: its distance from p exceeds the limit. Only for a triangle whose
+// normal is not noise (the sine of its angle at a above 1e-4: its direction good to ~1e-12), and
+// with 1e-9 of the coordinates' size added, far above the round-off of the heights and of the
+// closest point (which lies in the plane to ~1e-15 of that size).
+// When it is, `far` gets the triangle with what bounds its distance from below (see FarTriangle).
+bool far_in_front(const Vec3& p, const Triangle& t, const Vec3& n, double limit, FarTriangle& far) {
+  const Vec3 ab = t.b - t.a, ac = t.c - t.a;
+  const double n2 = norm2(n);
+  if (!(n2 > 1e-8 * norm2(ab) * norm2(ac))) return false;
+  const double size =
+      std::max({std::fabs(p.x), std::fabs(p.y), std::fabs(p.z), std::fabs(t.a.x), std::fabs(t.a.y),
+                std::fabs(t.a.z), std::fabs(t.b.x), std::fabs(t.b.y), std::fabs(t.b.z),
+                std::fabs(t.c.x), std::fabs(t.c.y), std::fabs(t.c.z)});
+  const double pad = 1e-9 * size;
+  const double lim = limit + pad;
+  const double h = dot(p - t.a, n);  // |n| × the height
+  if (!(h > 0.0 && h * h > lim * lim * n2)) return false;
+  far = {h, n2, pad};
+  return true;
+}
+
+// Does a far triangle's distance from the centre possibly reach down to `len`? Its distance is at
+// least its height minus the pad.
+bool may_be_within(const FarTriangle& f, double len) {
+  const double r = len + f.pad;
+  return f.height_times_n * f.height_times_n <= r * r * f.n2;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -602,10 +632,16 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
   const Aabb sphere_box{centre - Vec3{radius, radius, radius},
                         centre + Vec3{radius, radius, radius}};
   s.elements.clear();
+  s.far_triangles.clear();
   // The nearest front distance over all candidates, in range or not: the side rule below needs
   // it (outside a granulate, its nearest face may be just out of range while a far face, behind
   // whose plane the centre lies, is "in range" at d = −|v| − R).
   double far_front = kInf;
+  // A triangle whose plane lies farther than R + ε in front of the centre is out of range and in
+  // front (the closest point lies in the plane); most candidates against a large obstacle are
+  // (83–97 % in the hoppers). Their distances only matter to the side rule, so they are measured
+  // only when an element behind a face needs them.
+  const double limit = radius + range + 1e-6 * (radius + range);
   for (const std::uint64_t key : s.keys) {
     const auto t = static_cast<std::uint32_t>(key);
     if (boxes && box_gap(sphere_box, mesh.triangle_boxes[t]) > range) continue;
@@ -613,10 +649,16 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
     // and its mirror image against mirror-image triangles get mirror-image elements, bit for bit.
     bool reversed = false;
     const Triangle tri = mirror_canonical(mesh.triangle(t), reversed);
+    const Vec3 big_n = area_normal(tri);  // of the canonical order: inward when reversed
+    FarTriangle far;
+    if (params.plane_cull && far_in_front(centre, tri, reversed ? -big_n : big_n, limit, far)) {
+      far.triangle = t;
+      s.far_triangles.push_back(far);
+      continue;
+    }
     const Vec3 q = closest_point_on_triangle(centre, tri);
     const Vec3 v = centre - q;
     const double len = norm(v);
-    const Vec3 big_n = area_normal(tri);  // of the canonical order: inward when reversed
     const Vec3 nt = reversed ? -normalized(big_n) : normalized(big_n);
     Element e;
     e.tb = t;
@@ -681,12 +723,28 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
     if (e.kind == ElementKind::separated) nearest_front = std::min(nearest_front, len);
     if (e.kind == ElementKind::behind) nearest_behind = std::min(nearest_behind, len);
   }
-  std::erase_if(s.elements, [&](const Element& e) {
+  auto wrong_side = [&](const Element& e) {
     if (e.previous >= 0 || e.kind != ElementKind::behind) return false;
     const double len = distance(centre, e.on_b);
     return nearest_front <= len * (1.0 + kTieTolerance) ||
            nearest_behind < len * (1.0 - kTieTolerance);
-  });
+  };
+  // The triangles put out of range by their plane are front triangles too. They can only drop
+  // more behind elements (a smaller nearest front), so they are measured only when a behind
+  // element would stay without them, and only those that may lie within that element's reach.
+  double reach = -kInf;
+  for (const Element& e : s.elements)
+    if (e.kind == ElementKind::behind && !wrong_side(e))
+      reach = std::max(reach, distance(centre, e.on_b) * (1.0 + kTieTolerance));
+  if (reach >= 0.0)
+    for (const FarTriangle& f : s.far_triangles) {
+      if (!may_be_within(f, reach)) continue;
+      bool reversed = false;
+      const Triangle tri = mirror_canonical(mesh.triangle(f.triangle), reversed);
+      nearest_front =
+          std::min(nearest_front, norm(centre - closest_point_on_triangle(centre, tri)));
+    }
+  std::erase_if(s.elements, wrong_side);
   const auto n = static_cast<std::uint32_t>(s.elements.size());
   if (n == 0) return;
 

@@ -452,6 +452,69 @@ TEST(SphereMesh, SinkingThroughAThinPlateNeverFlips) {
   }
 }
 
+TEST(SphereMesh, PlaneCullChangesNoPatch) {
+  // Skipping the closest point of triangles whose plane alone puts them out of range must change
+  // nothing, bit for bit: every field of every patch equal with the cull on and off. Spheres of
+  // several sizes near the thick-walled SPEC funnel (the centre is behind the far face's planes,
+  // so the skipped triangles' distances may be needed by the side rule), around a granulate
+  // (behind a face's plane outside a sharp edge) and around and inside a thin plate, at random
+  // offsets along a random triangle's normal, in and out of range, without memory and with the
+  // patches of a nearby earlier position. Counts check that every path ran.
+  Random rng(20261213);
+  GranulateParams gp;
+  gp.radius = 0.01;
+  gp.triangles = 20;
+  const Body hopper(*make_hopper({})), granulate(*make_granulate(gp)),
+      plate(*make_plate(0.1, 0.08, 0.003));
+  const Body* bodies[] = {&hopper, &granulate, &plate};
+  std::size_t patches = 0, remembered = 0, empty = 0;
+  for (const Body* b : bodies)
+    for (const double range : {0.0, 5e-4})
+      for (int trial = 0; trial < 400; ++trial) {
+        const double r = 0.002 + 0.008 * rng.uniform();
+        const auto t = static_cast<std::uint32_t>(rng.uniform() * b->mesh.triangle_count());
+        const Triangle tri = b->mesh.triangle(t);
+        const Vec3 n = normalized(area_normal(tri));
+        const double u = rng.uniform(), v = rng.uniform() * (1.0 - u);
+        const Vec3 on = tri.a + u * (tri.b - tri.a) + v * (tri.c - tri.a);
+        const Vec3 c = on + n * ((2.0 * rng.uniform() - 0.6) * 2.0 * r);
+        const Vec3 before = c + rng.unit_vector() * (0.1 * r);
+        std::vector<std::uint32_t> tris;
+        const Aabb sb{c - Vec3{2 * r, 2 * r, 2 * r}, c + Vec3{2 * r, 2 * r, 2 * r}};
+        for (std::uint32_t j = 0; j < b->boxes.size(); ++j)
+          if (boxes_overlap(sb, b->boxes[j], range)) tris.push_back(j);
+        for (const bool memory : {false, true}) {
+          std::vector<PatchGeometry> out[2];
+          for (const bool cull : {false, true}) {
+            NarrowPhaseParams params{range, r};
+            params.plane_cull = cull;
+            NarrowPhaseScratch scratch;
+            std::vector<PatchGeometry> earlier;
+            if (memory) sphere_mesh(before, r, b->view(), tris, params, {}, scratch, earlier);
+            const std::vector<PreviousPatch> prev = remember(earlier);
+            sphere_mesh(c, r, b->view(), tris, params, prev, scratch, out[cull]);
+          }
+          ASSERT_EQ(out[0].size(), out[1].size()) << trial << describe(out[0]) << describe(out[1]);
+          for (std::size_t k = 0; k < out[0].size(); ++k) {
+            const PatchGeometry &x = out[0][k], &y = out[1][k];
+            EXPECT_EQ(x.normal, y.normal) << trial;
+            EXPECT_EQ(x.point, y.point) << trial;
+            EXPECT_EQ(x.distance, y.distance) << trial;
+            EXPECT_EQ(x.force_distance, y.force_distance) << trial;
+            EXPECT_EQ(x.area, y.area) << trial;
+            EXPECT_EQ(x.elements, y.elements) << trial;
+            EXPECT_EQ(x.previous, y.previous) << trial;
+            remembered += x.previous >= 0;
+          }
+          patches += out[0].size();
+          empty += out[0].empty();
+        }
+      }
+  EXPECT_GT(patches, 1000u);
+  EXPECT_GT(remembered, 200u);
+  EXPECT_GT(empty, 200u);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Mesh–mesh: flat faces.
 

@@ -111,6 +111,9 @@ struct NarrowPhaseParams {
   // band of elements wraps around an edge more than 60° away (measured: 2–12 % of steps for
   // granulates overlapping by ~2ε while sliding; ~0.05 % within range).
   bool convex_pair = false;
+  // Sphere–mesh: skip the closest point of a triangle whose plane alone puts it out of range (it
+  // changes no result; off only to test that).
+  bool plane_cull = true;
 };
 
 // A mesh placed in the world: world-space vertices and per-triangle world boxes (computed once per
@@ -170,6 +173,14 @@ struct Element {
   bool interior = false;  // sphere–mesh: the closest point lies strictly inside the triangle
 };
 
+// A sphere–mesh candidate put out of range by its plane: the height of the centre above it times
+// the area normal's length |n|, |n|², and the round-off pad, in m (its distance is at least
+// height − pad).
+struct FarTriangle {
+  double height_times_n = 0.0, n2 = 0.0, pad = 0.0;
+  std::uint32_t triangle = 0;
+};
+
 struct MatchCandidate {
   double score = 0.0;
   std::uint32_t patch = 0, previous = 0;
@@ -200,6 +211,8 @@ struct NarrowPhaseScratch {
   std::vector<double> batch_distance;
   std::vector<std::uint8_t> batch_flags;
   std::vector<double> batch_points;  // 6 per pair: the closest points on a and on b
+  // Sphere–mesh: candidates out of range by their plane, measured only if the side rule needs them.
+  std::vector<narrow_phase_detail::FarTriangle> far_triangles;
 };
 
 // Two spheres: at most one patch (returns false when d >= range). n = (c_A − c_B)/|c_A − c_B|,
