@@ -215,6 +215,10 @@ struct World::Impl {
   std::vector<ThreadScratch> scratch;
   // Per contact: torques on a and b.
   std::vector<Vec3> contact_torque_a, contact_torque_b;
+  // The same step's force on a and the two bodies of each contact, packed: the gather below reads
+  // these instead of the 200-byte contacts.
+  std::vector<Vec3> contact_force;
+  std::vector<std::array<std::uint32_t, 2>> contact_bodies;
   // Gather lists: for body i, entries body_contacts[offsets[i] .. offsets[i+1]) hold
   // 2 * contact + side (side 0: the contact's a, 1: its b).
   std::vector<std::uint32_t> gather_offsets, gather_entries, gather_cursor;
@@ -1181,6 +1185,8 @@ void World::Impl::compute_forces() {
   const auto n = static_cast<std::int64_t>(contacts.size());
   contact_torque_a.resize(contacts.size());
   contact_torque_b.resize(contacts.size());
+  contact_force.resize(contacts.size());
+  contact_bodies.resize(contacts.size());
   const double step_dt = dt;
 #pragma omp parallel for schedule(static, 64) \
     num_threads(nt) if (threaded_pairs && n >= kParallelPairs)
@@ -1231,6 +1237,8 @@ void World::Impl::compute_forces() {
                                                               : std::numeric_limits<double>::min());
       rocking -= (params.mu * r.normal_force * r_twist * w_n / scale) * c.normal;
     }
+    contact_force[static_cast<std::size_t>(k)] = r.force;
+    contact_bodies[static_cast<std::size_t>(k)] = {c.a, c.b};
     contact_torque_a[static_cast<std::size_t>(k)] =
         cross(c.point - sa.position, r.force) + r.rolling_torque + rocking;
     contact_torque_b[static_cast<std::size_t>(k)] =
@@ -1240,16 +1248,16 @@ void World::Impl::compute_forces() {
   // Gather lists by a counting sort on the body (deterministic, O(contacts + bodies)).
   const std::size_t nb = states.size();
   gather_offsets.assign(nb + 1, 0);
-  for (const Contact& c : contacts) {
-    ++gather_offsets[c.a + 1];
-    ++gather_offsets[c.b + 1];
+  for (const auto& [a, b] : contact_bodies) {
+    ++gather_offsets[a + 1];
+    ++gather_offsets[b + 1];
   }
   for (std::size_t i = 0; i < nb; ++i) gather_offsets[i + 1] += gather_offsets[i];
   gather_entries.resize(2 * contacts.size());
   gather_cursor.assign(gather_offsets.begin(), gather_offsets.end() - 1);
-  for (std::size_t k = 0; k < contacts.size(); ++k) {
-    gather_entries[gather_cursor[contacts[k].a]++] = static_cast<std::uint32_t>(2 * k);
-    gather_entries[gather_cursor[contacts[k].b]++] = static_cast<std::uint32_t>(2 * k + 1);
+  for (std::size_t k = 0; k < contact_bodies.size(); ++k) {
+    gather_entries[gather_cursor[contact_bodies[k][0]]++] = static_cast<std::uint32_t>(2 * k);
+    gather_entries[gather_cursor[contact_bodies[k][1]]++] = static_cast<std::uint32_t>(2 * k + 1);
   }
   const auto nbi = static_cast<std::int64_t>(nb);
 #pragma omp parallel for schedule(static) \
@@ -1261,10 +1269,10 @@ void World::Impl::compute_forces() {
       const std::uint32_t entry = gather_entries[e];
       const std::size_t k = entry >> 1;
       if (entry & 1u) {
-        f.add(-contacts[k].force_on_a);
+        f.add(-contact_force[k]);
         t.add(contact_torque_b[k]);
       } else {
-        f.add(contacts[k].force_on_a);
+        f.add(contact_force[k]);
         t.add(contact_torque_a[k]);
       }
     }
