@@ -680,7 +680,10 @@ void World::Impl::broad_phase() {
   if (!std::is_sorted(candidates.begin(), candidates.end(), by_key))
     std::sort(candidates.begin(), candidates.end(), by_key);
   if (!obstacle_candidates.empty()) {
-    std::sort(obstacle_candidates.begin(), obstacle_candidates.end(), by_key);
+    // Already sorted when the obstacles' ids are below the particles' (each obstacle's pairs
+    // then come in ascending particle order, obstacle after obstacle).
+    if (!std::is_sorted(obstacle_candidates.begin(), obstacle_candidates.end(), by_key))
+      std::sort(obstacle_candidates.begin(), obstacle_candidates.end(), by_key);
     merged_candidates.resize(candidates.size() + obstacle_candidates.size());
     std::merge(candidates.begin(), candidates.end(), obstacle_candidates.begin(),
                obstacle_candidates.end(), merged_candidates.begin(), by_key);
