@@ -775,11 +775,6 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
     return ex.distance < ey.distance || (ex.distance == ey.distance && ex.tb < ey.tb);
   };
   s.parent.assign(n, kNone);
-  s.keys.clear();
-  for (std::uint32_t i = 0; i < n; ++i)
-    for (const std::uint32_t v : mesh.triangles[s.elements[i].tb])
-      s.keys.push_back(vertex_key(1, v, i));
-  std::sort(s.keys.begin(), s.keys.end());
   auto offer = [&](std::uint32_t from, std::uint32_t to) {
     if (s.elements[from].interior || !less(to, from)) return;
     if (s.parent[from] == kNone || less(to, s.parent[from])) s.parent[from] = to;
@@ -791,6 +786,11 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
       if (less(i, best)) best = i;
     for (std::uint32_t i = 0; i < n; ++i) s.parent[i] = i == best ? kNone : best;
   } else {
+    s.keys.clear();
+    for (std::uint32_t i = 0; i < n; ++i)
+      for (const std::uint32_t v : mesh.triangles[s.elements[i].tb])
+        s.keys.push_back(vertex_key(1, v, i));
+    std::sort(s.keys.begin(), s.keys.end());
     for_each_vertex_sharing_pair(s.keys, [&](std::uint32_t p, std::uint32_t q) {
       offer(p, q);
       offer(q, p);
@@ -952,11 +952,16 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
     }
     std::sort(s.keys.begin(), s.keys.end());
   };
-  vertex_keys();
+  // The (vertex, element) keys serve the grouping of a pair that is not convex and the vote of
+  // deep elements without memory (fresh_overlap_normals); a convex pair without those needs none.
+  const bool fresh_deep = std::any_of(s.elements.begin(), s.elements.end(), [](const Element& e) {
+    return e.kind != ElementKind::separated && e.previous < 0;
+  });
+  if (!params.convex_pair || fresh_deep) vertex_keys();
   if (fresh_overlap_normals(s, mesh_a, mesh_b, range)) {
     std::erase_if(s.elements, [](const Element& e) { return e.previous == -2; });
     if (s.elements.empty()) return;
-    vertex_keys();
+    if (!params.convex_pair) vertex_keys();
   }
   for (Element& e : s.elements) weigh_element(e);
   const auto n = static_cast<std::uint32_t>(s.elements.size());
