@@ -72,6 +72,8 @@ struct ThreadScratch {
   NarrowPhaseScratch narrow;
   std::vector<std::uint32_t> triangles;
   std::vector<TrianglePair> triangle_pairs;
+  // The pair cache's lists written by this thread in this step and in the last (PairCache).
+  std::vector<TrianglePair> pair_pool, previous_pair_pool;
   // Mesh–mesh candidate search: the scanned triangles that reach the other body's box (id, grown
   // world box, that box in the other body's frame) and the other body's triangles they may reach.
   std::vector<std::uint32_t> scan_hits, tree_hits;
@@ -82,7 +84,7 @@ struct ThreadScratch {
   // Slabs along a plane between two convex meshes (see separating_slabs): each triangle's
   // highest (body a) or lowest (body b) n·(x − origin), by triangle id.
   std::vector<double> vertex_height, slab_a, slab_b;
-  std::size_t tested = 0, culled = 0, cached = 0;
+  std::size_t tested = 0, culled = 0, cached = 0, cached_pairs = 0;
 };
 
 // A plane between two meshes: normal n from a towards b and, for every triangle, its extent
@@ -164,6 +166,11 @@ constexpr std::size_t kFacePlaneVertices = 256;
 // Up to this many triangles in the queried mesh, the mesh–mesh candidate search tests boxes
 // directly instead of querying the tree (the same pairs: see narrow_pair).
 constexpr std::size_t kBruteForceTriangles = 64;
+
+// The slack of the mesh-pair cache, as a fraction of the box margin (the contact range): a pair
+// keeps its candidates while its two bodies' points have moved by less than this in all. Larger
+// keeps them longer and sends more pairs to the kernel (measured in docs/performance.md).
+constexpr double kPairSlack = 0.1;
 
 // FNV-1a over raw bytes: a stable state hash for determinism tests.
 struct Hasher {
@@ -341,7 +348,7 @@ struct World::Impl {
   StepStatus integrate();
 
   void narrow_pair(std::uint32_t k, ThreadScratch& ts);
-  Slabs separating_slabs(std::uint32_t k, ThreadScratch& ts);
+  Slabs separating_slabs(std::uint32_t k, double slack, ThreadScratch& ts);
   // Candidate triangles of a sphere near a fixed mesh, kept between steps (by candidate, keys in
   // plane_keys): the tree's hits for the sphere's query box grown by cache_slack, reused while
   // the centre has moved less than half the slack in every coordinate.
@@ -352,6 +359,28 @@ struct World::Impl {
     std::vector<std::uint32_t> triangles;
   };
   std::vector<TriangleCache> triangle_cache, previous_triangle_cache;
+  // Candidate triangle pairs of two meshes kept between steps (by candidate, like the triangle
+  // cache; WorldSettings::pair_cache): built with every cull's threshold raised by pair_slack,
+  // they hold every pair that can come within range while the two bodies' points have moved
+  // relative to each other by less than the slack since (reuse_pairs). An empty list is kept
+  // too: a pair out of range by more than the slack.
+  struct Pose {
+    Vec3 position{};
+    Quat orientation{};
+  };
+  struct PairCache {
+    Pose a, b;
+    // The list: pairs [begin, begin + count) of thread `pool`'s pair_pool (previous_pair_pool
+    // once the step is over): flat per-thread lists, so that a step allocates nothing once they
+    // have grown.
+    std::uint32_t pool = 0, begin = 0, count = 0;
+  };
+  std::vector<PairCache> pair_cache, previous_pair_cache;
+  // By candidate, 1 when its PairCache holds a list (apart: the many pairs whose boxes miss write
+  // a byte, not a 120-byte entry).
+  std::vector<std::uint8_t> pair_cached, previous_pair_cached;
+  double pair_slack = 0.0;
+  bool reuse_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cur);
   // By candidate: its patches in previous_contacts, and its index among the last step's
   // candidates (kNoCandidate for a new pair).
   std::vector<std::pair<std::uint32_t, std::uint32_t>> previous_range;
@@ -600,6 +629,7 @@ void World::Impl::start() {
       settings.penetration_limit > 0 ? settings.penetration_limit : eps + 0.25 * r_min;
   box_margin = eps > 0 ? eps : 0.05 * r_min;
   cache_slack = skin > 0 ? skin : box_margin;
+  pair_slack = kPairSlack * box_margin;
   scratch.resize(static_cast<std::size_t>(thread_count()));
   // The energy that can be turned into motion: kinetic plus potential above the lowest body.
   double lowest = inf;
@@ -698,7 +728,7 @@ void World::Impl::broad_phase() {
 
 // Two convex meshes: GJK on their world vertices gives a separating plane unless they overlap
 // (then nothing is culled). Concave meshes are left out: the hull of a funnel holds what is in it.
-Slabs World::Impl::separating_slabs(std::uint32_t k, ThreadScratch& ts) {
+Slabs World::Impl::separating_slabs(std::uint32_t k, double slack, ThreadScratch& ts) {
   const Candidate c = candidates[k];
   Slabs out;
   if (!settings.separating_planes || !shapes[body_shape[c.a]].convex ||
@@ -716,7 +746,7 @@ Slabs World::Impl::separating_slabs(std::uint32_t k, ThreadScratch& ts) {
     guess = previous_plane_normals[pk];
   else if (!ts.previous.empty())
     guess = -ts.previous.front().normal;
-  out.limit = cull_limit(settings.contact_range, wa.box, wb.box);
+  out.limit = cull_limit(settings.contact_range, wa.box, wb.box) + slack;
   // GJK may stop as soon as the pair is known to be out of range, and need not pin the plane
   // down further than 1e-4 of the squared distance (the slabs are then looser by ~5e-5 of it).
   const Separation sep = separate(wa.vertices, wb.vertices, origin, guess, out.limit, 1e-4);
@@ -772,6 +802,43 @@ const std::vector<std::uint32_t>& World::Impl::cached_triangles(std::uint32_t k,
   cur.mesh_pose = states[mesh];
   cur.valid = true;
   return cur.triangles;
+}
+
+// Two triangles of two bodies come nearer by at most the change of the relative position of
+// their points: |Δ(c_a − c_b)| + 2 |Δq_a| R_a + 2 |Δq_b| R_b for points at most R from their
+// body's centre (the rotation q1 q0* by θ moves a point by 2 sin(θ/2) |r| ≤ 4 sin(θ/4) R, and
+// |q1 − q0| = 2 sin(θ/4) for the sign of q0 nearer q1). Every cull of the search compares the
+// two bodies with each other, so a common motion (a lattice falling as one) changes nothing. The
+// pair's list is reused while the bound stays below the slack, less 1e-6 of it and 1e-9 of the
+// coordinates' size for the round-off of the bound and of the world vertices.
+bool World::Impl::reuse_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cur) {
+  const std::uint32_t pk = previous_candidate[k];
+  if (pk == kNoCandidate || !previous_pair_cached[pk]) return false;
+  const PairCache& prev = previous_pair_cache[pk];
+  const Candidate c = candidates[k];
+  auto turn = [&](BodyId id, const Quat& q0) {
+    const Quat& q = states[id].orientation;
+    const double minus = std::sqrt((q.w - q0.w) * (q.w - q0.w) + (q.x - q0.x) * (q.x - q0.x) +
+                                   (q.y - q0.y) * (q.y - q0.y) + (q.z - q0.z) * (q.z - q0.z));
+    const double plus = std::sqrt((q.w + q0.w) * (q.w + q0.w) + (q.x + q0.x) * (q.x + q0.x) +
+                                  (q.y + q0.y) * (q.y + q0.y) + (q.z + q0.z) * (q.z + q0.z));
+    return 2.0 * std::min(minus, plus) * radii[id];
+  };
+  const Vec3& pa = states[c.a].position;
+  const Vec3& pb = states[c.b].position;
+  const double size = std::max({std::abs(pa.x), std::abs(pa.y), std::abs(pa.z), std::abs(pb.x),
+                                std::abs(pb.y), std::abs(pb.z), radii[c.a], radii[c.b]});
+  const double motion = norm((pa - pb) - (prev.a.position - prev.b.position)) +
+                        turn(c.a, prev.a.orientation) + turn(c.b, prev.b.orientation);
+  if (!(motion <= pair_slack - 1e-6 * pair_slack - 1e-9 * size)) return false;
+  const std::vector<TrianglePair>& from = scratch[prev.pool].previous_pair_pool;
+  cur = prev;
+  cur.pool = static_cast<std::uint32_t>(&ts - scratch.data());
+  cur.begin = static_cast<std::uint32_t>(ts.pair_pool.size());
+  ts.pair_pool.insert(ts.pair_pool.end(), from.begin() + prev.begin,
+                      from.begin() + prev.begin + prev.count);
+  pair_cached[k] = 1;
+  return true;
 }
 
 void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
@@ -869,163 +936,189 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
     const Mat3 rt = transpose(to_matrix(states[tree].orientation));
     const Vec3 tt = -(rt * states[tree].position);
-    // A large tree mesh (an obstacle) is queried once, with the scanned body's grown box carried
-    // into its frame and padded by 1e-9 of the coordinates' size, far above the round-off by
-    // which a carried triangle box could poke out of it: the hits hold every triangle the tree
-    // would return for any scanned triangle's box, in ascending id order. With none (most
-    // particles in a hopper, away from its walls) the pair has no candidate.
-    const bool large_tree = wt.triangle_boxes.size() > kBruteForceTriangles;
-    if (large_tree) {
-      const Aabb body = grown(ws.box, box_margin);
-      const Vec3& p = states[tree].position;
-      const double size = max_abs(body) + std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
-      ts.triangles.clear();
-      body_bvh(tree).query(grown(transformed(body, rt, tt), 1e-9 * size), ts.triangles);
-      if (ts.triangles.empty()) {
-        ts.culled += all_pairs;
-        return;
-      }
-    }
-    // A plane between two convex meshes: no candidate when they are out of range of each other
-    // (most pairs that pass the box test), else only the triangles near the plane.
-    const Slabs slabs = separating_slabs(k, ts);
-    if (slabs.active && slabs.b_bottom - slabs.a_top > slabs.limit) {
-      ts.culled += all_pairs;
-      return;
-    }
-    // Can triangle s of the scanned body, t of the tree body, come within range?
-    const std::vector<double>& scan_slab = scan_a ? ts.slab_a : ts.slab_b;
-    const std::vector<double>& tree_slab = scan_a ? ts.slab_b : ts.slab_a;
-    auto near_plane_scan = [&](std::uint32_t s) {
-      return !slabs.active || (scan_a ? slabs.b_bottom - scan_slab[s] <= slabs.limit
-                                      : scan_slab[s] - slabs.a_top <= slabs.limit);
-    };
-    auto near_plane_tree = [&](std::uint32_t t) {
-      return !slabs.active || (scan_a ? tree_slab[t] - slabs.a_top <= slabs.limit
-                                      : slabs.b_bottom - tree_slab[t] <= slabs.limit);
-    };
-    auto slabs_meet = [&](std::uint32_t s, std::uint32_t t) {
-      return !slabs.active || (scan_a ? tree_slab[t] - scan_slab[s] <= slabs.limit
-                                      : scan_slab[s] - tree_slab[t] <= slabs.limit);
-    };
-    const Aabb tree_box = grown(wt.box, box_margin);
-    ts.triangle_pairs.clear();
-    // A pair (s, t) is a candidate when s's box grown by the margin, sbox, overlaps the tree
-    // body's grown box, t's box in the tree's frame overlaps sbox carried into that frame (the
-    // tree query), and t's world box overlaps sbox.
-    ts.scan_hits.clear();
-    ts.scan_boxes.clear();
-    ts.scan_local.clear();
-    Aabb reach = empty_aabb();  // the union of the sboxes that pass the first test
-    for (std::uint32_t s = 0; s < ws.triangle_boxes.size(); ++s) {
-      if (!near_plane_scan(s)) continue;
-      const Aabb sbox = grown(ws.triangle_boxes[s], box_margin);
-      if (!overlaps(sbox, tree_box)) continue;
-      ts.scan_hits.push_back(s);
-      ts.scan_boxes.push_back(sbox);
-      ts.scan_local.push_back(transformed(sbox, rt, tt));
-      reach = merged(reach, sbox);
-    }
-    const auto hits = static_cast<std::uint32_t>(ts.scan_hits.size());
-    // The heights over t's plane of the scanned triangles' corners (of all the scanned body's
-    // vertices when they are fewer): true when they all lie beyond the limit on one side.
-    const auto& scan_tris = body_mesh(scan).triangles;
-    const auto& tree_tris = body_mesh(tree).triangles;
-    const bool all_vertices = ws.vertices.size() <= 3 * static_cast<std::size_t>(hits);
-    // Where no GJK plane culls (a body that is not convex: between two convex bodies the face
-    // planes drop 1.5 % more pairs and cost more than those pairs, measured), for a scanned body
-    // without slivers (the kernel's distance is then as good as the heights) and of few enough
-    // vertices to test per tree triangle.
-    const bool face_planes =
-        settings.separating_planes && !slabs.active && shapes[body_shape[scan]].well_shaped &&
-        std::min(ws.vertices.size(), 3 * static_cast<std::size_t>(hits)) <= kFacePlaneVertices;
-    const double face_limit = face_planes ? cull_limit(eps, ws.box, wt.box) : 0.0;
-    auto beyond_face_plane = [&](std::uint32_t t) {
-      const Vec3& p0 = wt.vertices[tree_tris[t][0]];
-      const Triangle tri{p0, wt.vertices[tree_tris[t][1]], wt.vertices[tree_tris[t][2]]};
-      // A sliver's normal is noise: with every angle's sine at least kSliverSine the heights are
-      // within ~1e-11 of the coordinates' size; thinner triangles are not tested.
-      if (!well_shaped(tri)) return false;
-      const Vec3 n = cross(tri.b - p0, tri.c - p0);
-      const Vec3 u = n / norm(n);
-      double h_min = inf, h_max = -inf;
-      auto straddles = [&](const Vec3& v) {
-        const double h = dot(u, v - p0);
-        h_min = std::min(h_min, h);
-        h_max = std::max(h_max, h);
-        return h_min <= face_limit && h_max >= -face_limit;
-      };
-      if (all_vertices) {
-        for (const Vec3& v : ws.vertices)
-          if (straddles(v)) return false;
-      } else {
-        for (const std::uint32_t s : ts.scan_hits)
-          for (const std::uint32_t v : scan_tris[s])
-            if (straddles(ws.vertices[v])) return false;
-      }
-      return h_min > face_limit || h_max < -face_limit;
-    };
-    if (hits > 0) {
-      // The tree's triangles that can meet an sbox: only t whose world box overlaps `reach` can
-      // overlap one (reach contains each exactly). A small tree mesh is tested box by box; a
-      // large one's are among the hits of its query above (the tree returns exactly the
-      // triangles whose local box overlaps the query box: every node's box is the exact union
-      // of its children's).
-      const std::vector<Aabb>& local = body_local_boxes(tree);
-      ts.tree_hits.clear();
-      auto offer = [&](std::uint32_t t) {
-        if (overlaps(reach, wt.triangle_boxes[t]) && near_plane_tree(t)) ts.tree_hits.push_back(t);
-      };
-      if (large_tree) {
-        for (const std::uint32_t t : ts.triangles) offer(t);
-      } else {
-        for (std::uint32_t t = 0; t < wt.triangle_boxes.size(); ++t) offer(t);
-      }
-      // A tree triangle with every scanned triangle beyond its plane by more than the range,
-      // all on one side, is out of range of each of them (two triangles are at least as far
-      // apart as one is from the other's plane when it lies on one side of it): an obstacle's
-      // triangle with a particle wholly in front of it. The margin over the range (the slabs'
-      // limit) is orders of magnitude above the round-off of these heights and of the kernel's
-      // distance, so a dropped triangle is one the kernel would have put out of range.
-      if (face_planes && !ts.tree_hits.empty())
-        std::erase_if(ts.tree_hits, [&](std::uint32_t t) { return beyond_face_plane(t); });
-      // The pair test is the tree query's own (t's local box against the carried sbox) and the
-      // world boxes'. Looping over a then b gives the canonical order with no sort.
-      auto hit = [&](std::uint32_t i, std::uint32_t t) {
-        return overlaps(ts.scan_boxes[i], wt.triangle_boxes[t]) &&
-               overlaps(local[t], ts.scan_local[i]) && slabs_meet(ts.scan_hits[i], t);
-      };
-      if (large_tree && hits > kPairsByTreeQuery && ts.tree_hits.size() > kPairsByTreeQuery) {
-        // Many on both sides (two large meshes): hits × tree_hits box tests would cost more
-        // than a tree query per scanned triangle, whose hits (the same test as `hit`'s second)
-        // are kept when they are among tree_hits; then the canonical order by a sort.
-        for (std::uint32_t i = 0; i < hits; ++i) {
+    // Reused from an earlier step while the bodies have moved less than the slack, else searched
+    // with every threshold raised by it (when the cache is on) and kept.
+    PairCache& cache = pair_cache[k];
+    const bool caching = settings.pair_cache;
+    if (caching && reuse_pairs(k, ts, cache)) {
+      plane_normals[k] = previous_plane_normals[previous_candidate[k]];
+      ++ts.cached_pairs;
+      ts.tested += cache.count;
+      ts.culled += all_pairs - cache.count;
+      mesh_mesh(view(c.a), view(c.b),
+                std::span<const TrianglePair>(ts.pair_pool.data() + cache.begin, cache.count),
+                params, ts.previous, ts.narrow, ts.pair_out);
+    } else {
+      const double slack = caching ? pair_slack : 0.0;
+      const double margin = box_margin + slack;
+      ts.triangle_pairs.clear();
+      // The search: on return, ts.triangle_pairs holds the pairs (none when the pair is culled).
+      [&] {
+        // A large tree mesh (an obstacle) is queried once, with the scanned body's grown box
+        // carried into its frame and padded by 1e-9 of the coordinates' size, far above the
+        // round-off by which a carried triangle box could poke out of it: the hits hold every
+        // triangle the tree would return for any scanned triangle's box, in ascending id order.
+        // With none (most particles in a hopper, away from its walls) the pair has no candidate.
+        const bool large_tree = wt.triangle_boxes.size() > kBruteForceTriangles;
+        if (large_tree) {
+          const Aabb body = grown(ws.box, margin);
+          const Vec3& p = states[tree].position;
+          const double size =
+              max_abs(body) + std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
           ts.triangles.clear();
-          body_bvh(tree).query(ts.scan_local[i], ts.triangles);
-          for (const std::uint32_t t : ts.triangles) {
-            if (!std::binary_search(ts.tree_hits.begin(), ts.tree_hits.end(), t) || !hit(i, t))
-              continue;
-            ts.triangle_pairs.push_back(scan_a ? TrianglePair{ts.scan_hits[i], t}
-                                               : TrianglePair{t, ts.scan_hits[i]});
+          body_bvh(tree).query(grown(transformed(body, rt, tt), 1e-9 * size), ts.triangles);
+          if (ts.triangles.empty()) return;
+        }
+        // A plane between two convex meshes: no candidate when they are out of range of each other
+        // (most pairs that pass the box test), else only the triangles near the plane.
+        const Slabs slabs = separating_slabs(k, slack, ts);
+        if (slabs.active && slabs.b_bottom - slabs.a_top > slabs.limit) return;
+        // Can triangle s of the scanned body, t of the tree body, come within range?
+        const std::vector<double>& scan_slab = scan_a ? ts.slab_a : ts.slab_b;
+        const std::vector<double>& tree_slab = scan_a ? ts.slab_b : ts.slab_a;
+        auto near_plane_scan = [&](std::uint32_t s) {
+          return !slabs.active || (scan_a ? slabs.b_bottom - scan_slab[s] <= slabs.limit
+                                          : scan_slab[s] - slabs.a_top <= slabs.limit);
+        };
+        auto near_plane_tree = [&](std::uint32_t t) {
+          return !slabs.active || (scan_a ? tree_slab[t] - slabs.a_top <= slabs.limit
+                                          : slabs.b_bottom - tree_slab[t] <= slabs.limit);
+        };
+        auto slabs_meet = [&](std::uint32_t s, std::uint32_t t) {
+          return !slabs.active || (scan_a ? tree_slab[t] - scan_slab[s] <= slabs.limit
+                                          : scan_slab[s] - tree_slab[t] <= slabs.limit);
+        };
+        const Aabb tree_box = grown(wt.box, margin);
+        // A pair (s, t) is a candidate when s's box grown by the margin, sbox, overlaps the tree
+        // body's grown box, t's box in the tree's frame overlaps sbox carried into that frame (the
+        // tree query), and t's world box overlaps sbox.
+        ts.scan_hits.clear();
+        ts.scan_boxes.clear();
+        ts.scan_local.clear();
+        Aabb reach = empty_aabb();  // the union of the sboxes that pass the first test
+        for (std::uint32_t s = 0; s < ws.triangle_boxes.size(); ++s) {
+          if (!near_plane_scan(s)) continue;
+          const Aabb sbox = grown(ws.triangle_boxes[s], margin);
+          if (!overlaps(sbox, tree_box)) continue;
+          ts.scan_hits.push_back(s);
+          ts.scan_boxes.push_back(sbox);
+          ts.scan_local.push_back(transformed(sbox, rt, tt));
+          reach = merged(reach, sbox);
+        }
+        const auto hits = static_cast<std::uint32_t>(ts.scan_hits.size());
+        // The heights over t's plane of the scanned triangles' corners (of all the scanned body's
+        // vertices when they are fewer): true when they all lie beyond the limit on one side.
+        const auto& scan_tris = body_mesh(scan).triangles;
+        const auto& tree_tris = body_mesh(tree).triangles;
+        const bool all_vertices = ws.vertices.size() <= 3 * static_cast<std::size_t>(hits);
+        // Where no GJK plane culls (a body that is not convex: between two convex bodies the face
+        // planes drop 1.5 % more pairs and cost more than those pairs, measured), for a scanned
+        // body without slivers (the kernel's distance is then as good as the heights) and of few
+        // enough vertices to test per tree triangle.
+        const bool face_planes =
+            settings.separating_planes && !slabs.active && shapes[body_shape[scan]].well_shaped &&
+            std::min(ws.vertices.size(), 3 * static_cast<std::size_t>(hits)) <= kFacePlaneVertices;
+        const double face_limit = face_planes ? cull_limit(eps, ws.box, wt.box) + slack : 0.0;
+        auto beyond_face_plane = [&](std::uint32_t t) {
+          const Vec3& p0 = wt.vertices[tree_tris[t][0]];
+          const Triangle tri{p0, wt.vertices[tree_tris[t][1]], wt.vertices[tree_tris[t][2]]};
+          // A sliver's normal is noise: with every angle's sine at least kSliverSine the heights
+          // are within ~1e-11 of the coordinates' size; thinner triangles are not tested.
+          if (!well_shaped(tri)) return false;
+          const Vec3 n = cross(tri.b - p0, tri.c - p0);
+          const Vec3 u = n / norm(n);
+          double h_min = inf, h_max = -inf;
+          auto straddles = [&](const Vec3& v) {
+            const double h = dot(u, v - p0);
+            h_min = std::min(h_min, h);
+            h_max = std::max(h_max, h);
+            return h_min <= face_limit && h_max >= -face_limit;
+          };
+          if (all_vertices) {
+            for (const Vec3& v : ws.vertices)
+              if (straddles(v)) return false;
+          } else {
+            for (const std::uint32_t s : ts.scan_hits)
+              for (const std::uint32_t v : scan_tris[s])
+                if (straddles(ws.vertices[v])) return false;
+          }
+          return h_min > face_limit || h_max < -face_limit;
+        };
+        if (hits > 0) {
+          // The tree's triangles that can meet an sbox: only t whose world box overlaps `reach` can
+          // overlap one (reach contains each exactly). A small tree mesh is tested box by box; a
+          // large one's are among the hits of its query above (the tree returns exactly the
+          // triangles whose local box overlaps the query box: every node's box is the exact union
+          // of its children's).
+          const std::vector<Aabb>& local = body_local_boxes(tree);
+          ts.tree_hits.clear();
+          auto offer = [&](std::uint32_t t) {
+            if (overlaps(reach, wt.triangle_boxes[t]) && near_plane_tree(t))
+              ts.tree_hits.push_back(t);
+          };
+          if (large_tree) {
+            for (const std::uint32_t t : ts.triangles) offer(t);
+          } else {
+            for (std::uint32_t t = 0; t < wt.triangle_boxes.size(); ++t) offer(t);
+          }
+          // A tree triangle with every scanned triangle beyond its plane by more than the range,
+          // all on one side, is out of range of each of them (two triangles are at least as far
+          // apart as one is from the other's plane when it lies on one side of it): an obstacle's
+          // triangle with a particle wholly in front of it. The margin over the range (the slabs'
+          // limit) is orders of magnitude above the round-off of these heights and of the kernel's
+          // distance, so a dropped triangle is one the kernel would have put out of range.
+          if (face_planes && !ts.tree_hits.empty())
+            std::erase_if(ts.tree_hits, [&](std::uint32_t t) { return beyond_face_plane(t); });
+          // The pair test is the tree query's own (t's local box against the carried sbox) and the
+          // world boxes'. Looping over a then b gives the canonical order with no sort.
+          auto hit = [&](std::uint32_t i, std::uint32_t t) {
+            return overlaps(ts.scan_boxes[i], wt.triangle_boxes[t]) &&
+                   overlaps(local[t], ts.scan_local[i]) && slabs_meet(ts.scan_hits[i], t);
+          };
+          if (large_tree && hits > kPairsByTreeQuery && ts.tree_hits.size() > kPairsByTreeQuery) {
+            // Many on both sides (two large meshes): hits × tree_hits box tests would cost more
+            // than a tree query per scanned triangle, whose hits (the same test as `hit`'s second)
+            // are kept when they are among tree_hits; then the canonical order by a sort.
+            for (std::uint32_t i = 0; i < hits; ++i) {
+              ts.triangles.clear();
+              body_bvh(tree).query(ts.scan_local[i], ts.triangles);
+              for (const std::uint32_t t : ts.triangles) {
+                if (!std::binary_search(ts.tree_hits.begin(), ts.tree_hits.end(), t) || !hit(i, t))
+                  continue;
+                ts.triangle_pairs.push_back(scan_a ? TrianglePair{ts.scan_hits[i], t}
+                                                   : TrianglePair{t, ts.scan_hits[i]});
+              }
+            }
+            std::sort(ts.triangle_pairs.begin(), ts.triangle_pairs.end(),
+                      [](const TrianglePair& x, const TrianglePair& y) {
+                        return x.a != y.a ? x.a < y.a : x.b < y.b;
+                      });
+          } else if (scan_a) {
+            for (std::uint32_t i = 0; i < hits; ++i)
+              for (const std::uint32_t t : ts.tree_hits)
+                if (hit(i, t)) ts.triangle_pairs.push_back({ts.scan_hits[i], t});
+          } else {
+            for (const std::uint32_t t : ts.tree_hits)
+              for (std::uint32_t i = 0; i < hits; ++i)
+                if (hit(i, t)) ts.triangle_pairs.push_back({t, ts.scan_hits[i]});
           }
         }
-        std::sort(ts.triangle_pairs.begin(), ts.triangle_pairs.end(),
-                  [](const TrianglePair& x, const TrianglePair& y) {
-                    return x.a != y.a ? x.a < y.a : x.b < y.b;
-                  });
-      } else if (scan_a) {
-        for (std::uint32_t i = 0; i < hits; ++i)
-          for (const std::uint32_t t : ts.tree_hits)
-            if (hit(i, t)) ts.triangle_pairs.push_back({ts.scan_hits[i], t});
-      } else {
-        for (const std::uint32_t t : ts.tree_hits)
-          for (std::uint32_t i = 0; i < hits; ++i)
-            if (hit(i, t)) ts.triangle_pairs.push_back({t, ts.scan_hits[i]});
+      }();
+      if (caching) {
+        cache.a = {states[c.a].position, states[c.a].orientation};
+        cache.b = {states[c.b].position, states[c.b].orientation};
+        cache.pool = static_cast<std::uint32_t>(&ts - scratch.data());
+        cache.begin = static_cast<std::uint32_t>(ts.pair_pool.size());
+        cache.count = static_cast<std::uint32_t>(ts.triangle_pairs.size());
+        ts.pair_pool.insert(ts.pair_pool.end(), ts.triangle_pairs.begin(), ts.triangle_pairs.end());
+        pair_cached[k] = 1;
       }
+      ts.tested += ts.triangle_pairs.size();
+      ts.culled += all_pairs - ts.triangle_pairs.size();
+      if (!ts.triangle_pairs.empty())
+        mesh_mesh(view(c.a), view(c.b), ts.triangle_pairs, params, ts.previous, ts.narrow,
+                  ts.pair_out);
     }
-    ts.tested += ts.triangle_pairs.size();
-    ts.culled += all_pairs - ts.triangle_pairs.size();
-    mesh_mesh(view(c.a), view(c.b), ts.triangle_pairs, params, ts.previous, ts.narrow, ts.pair_out);
   }
   for (PatchGeometry& p : ts.pair_out) {
     if (p.previous >= 0) p.previous += first_previous;
@@ -1039,7 +1132,9 @@ void World::Impl::narrow_phase() {
   std::swap(contacts, previous_contacts);
   for (ThreadScratch& ts : scratch) {
     ts.out.clear();
-    ts.tested = ts.culled = ts.cached = 0;
+    ts.tested = ts.culled = ts.cached = ts.cached_pairs = 0;
+    std::swap(ts.pair_pool, ts.previous_pair_pool);
+    ts.pair_pool.clear();
   }
   const auto n = static_cast<std::int64_t>(candidates.size());
   std::swap(plane_keys, previous_plane_keys);
@@ -1076,6 +1171,10 @@ void World::Impl::narrow_phase() {
   // which rewrites its entry every step), and the other entries are never read.
   std::swap(triangle_cache, previous_triangle_cache);
   triangle_cache.resize(candidates.size());
+  std::swap(pair_cache, previous_pair_cache);
+  pair_cache.resize(candidates.size());
+  std::swap(pair_cached, previous_pair_cached);
+  pair_cached.assign(candidates.size(), 0);  // set by the mesh pairs that keep a list
   // Chunks of 16 pairs or more, about 64 per thread: a chunk is an atomic shared by the threads,
   // which costs ~0.5 µs when the two vCPUs sit on separate dies (docs/performance.md), while a
   // Verlet-list pair of a free fall is a box test of ~40 ns.
@@ -1100,10 +1199,12 @@ void World::Impl::narrow_phase() {
     }
   }
   stats.triangle_pairs_tested = stats.triangle_pairs_culled = stats.cached_queries = 0;
+  stats.cached_pairs = 0;
   for (const ThreadScratch& ts : scratch) {
     stats.triangle_pairs_tested += ts.tested;
     stats.triangle_pairs_culled += ts.culled;
     stats.cached_queries += ts.cached;
+    stats.cached_pairs += ts.cached_pairs;
   }
   // Gather in candidate order: a candidate's patches start at the sum of the counts of the
   // candidates before it, so each thread writes the patches it found straight to their place

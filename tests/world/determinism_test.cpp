@@ -224,6 +224,71 @@ TEST(Determinism, FacePlanesOfObstaclesChangeNoContact) {
   }
 }
 
+// The pair cache (two meshes' candidate triangle pairs kept between steps while their points have
+// moved less than the slack) gives the same contacts: spinning granulates of 10 and 20
+// triangles thrown into the SPEC §6 funnel cut into 256 triangles (a tree mesh), closed by a
+// floor, with a few spheres among them, evolve bit for bit the same with and without it; then
+// the funnel is moved and turned by hand (a fixed body the cache must see move), and the pile
+// is left to settle, when most pairs are answered from the cache.
+TEST(Determinism, PairCacheChangesNoContact) {
+  auto scene = [&](bool cache) {
+    WorldSettings s;
+    s.threads = 1;
+    s.dt = 1e-5;
+    s.pair_cache = cache;
+    s.domain = {{-0.3, -0.3, -0.2}, {0.3, 0.3, 0.5}};
+    World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
+    test::add_obstacle(w, test::subdivided(value(make_hopper(HopperParams{})), 1), "hopper");
+    add_floor(w, 0.3);  // closes the outlet
+    Random rng(47);
+    for (int iz = 0; iz < 4; ++iz)
+      for (int iy = 0; iy < 3; ++iy)
+        for (int ix = 0; ix < 3; ++ix) {
+          BodyDesc d;
+          d.position = Vec3{(ix - 1) * 0.024, (iy - 1) * 0.024, 0.02 + iz * 0.024};
+          d.orientation = Quat::from_axis_angle(rng.unit_vector(), rng.uniform(0.0, 6.28));
+          d.velocity = rng.unit_vector() * 1.0;
+          d.angular_velocity = rng.unit_vector() * 40.0;
+          if ((ix + 2 * iy + iz) % 7 == 0) {
+            EXPECT_TRUE(w.add_sphere(0.005, d).has_value());
+            continue;
+          }
+          auto mesh = make_granulate({.radius = 0.0052,
+                                      .triangles = (ix + iy + iz) % 2 ? 10 : 20,
+                                      .seed = rng.next_u64()});
+          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
+          EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
+        }
+    return w;
+  };
+  World with = scene(true), without = scene(false);
+  std::size_t cached = 0, mesh_contacts = 0;
+  constexpr int kSteps = 25000;  // 0.25 s: the pile falls, forms and settles
+  for (int i = 0; i < kSteps; ++i) {
+    ASSERT_TRUE(with.step().ok());
+    ASSERT_TRUE(without.step().ok());
+    if (i >= 20000) cached += with.stats().cached_pairs;
+    EXPECT_EQ(without.stats().cached_pairs, 0u);
+    for (const Contact& c : with.contacts()) mesh_contacts += c.a != 0 && c.b != 0;
+    if (i % 100 == 99) ASSERT_EQ(with.state_hash(), without.state_hash()) << "after step " << i + 1;
+    if (i == 15000)  // the obstacles moved by hand: the cache must see fixed bodies move
+      for (World* w : {&with, &without}) {
+        BodyState floor = w->state(1);  // raised into the pile by 0.3 of the range
+        floor.position.z += 3e-4;
+        w->set_state(1, floor);
+        BodyState funnel = w->state(0);  // slid by 0.2 of the range and turned by 1e-4 rad
+        funnel.position.x += 2e-4;
+        funnel.orientation =
+            normalized(Quat::from_axis_angle({0, 0, 1}, 1e-4) * funnel.orientation);
+        w->set_state(0, funnel);
+      }
+  }
+  // The granulates touch each other and the floor (85 000 such contacts in all), and in the
+  // last 5000 steps ~50 mesh pairs per step come from the cache (241 000).
+  EXPECT_GT(mesh_contacts, 60000u);
+  EXPECT_GT(cached, 150000u);
+}
+
 // The triangle cache (a sphere's candidate triangles of a fixed mesh kept between steps) gives
 // the tree's own answer: spheres thrown about in the SPEC §6 funnel, closed by a floor, evolve
 // bit for bit the same with and without it, and most queries are answered from it.

@@ -226,7 +226,8 @@ TEST(World, LargeMeshesAgainstAFineObstacleMatchABruteForceOracle) {
   // pairs tested are exactly the candidates of the box tests (counted by brute force); every
   // icosphere within ε of the funnel (exact distance over all triangle pairs) has a contact and
   // no other has, and the deepest contact's penetration is ε − d with d that distance. With the
-  // culls (the funnel's face planes, GJK between the icospheres) the contacts are the same bits.
+  // culls (the funnel's face planes, GJK between the icospheres, the pair cache's raised
+  // thresholds) the contacts are the same bits.
   const HopperParams hp;
   constexpr double kRadius = 0.015;
   auto scene = [&](bool planes) {
@@ -237,6 +238,7 @@ TEST(World, LargeMeshesAgainstAFineObstacleMatchABruteForceOracle) {
     s.dt = 1e-12;
     s.penetration_limit = 1.0;
     s.separating_planes = planes;
+    s.pair_cache = planes;
     World w = test::make_world(s);
     const BodyId hopper =
         test::add_obstacle(w, test::subdivided(value(make_hopper(hp)), 4), "hopper");

@@ -64,6 +64,10 @@ struct WorldSettings {
   // stays within half the Verlet skin (instead of a tree query per step). Same results either
   // way (tests/world/determinism_test.cpp).
   bool triangle_cache = true;
+  // Narrow phase: keep two meshes' candidate triangle pairs between steps while neither body's
+  // points have moved more than a tenth of the contact range in all (instead of a search per
+  // step). Same results either way (tests/world/determinism_test.cpp).
+  bool pair_cache = true;
 };
 
 // A particle or an obstacle to add.
@@ -122,6 +126,7 @@ struct StepStats {
   std::size_t triangle_pairs_culled = 0;  // candidate triangle pairs pruned by boxes before it
   std::size_t patches = 0;
   std::size_t cached_queries = 0;  // sphere–fixed-mesh pairs answered from the triangle cache
+  std::size_t cached_pairs = 0;    // mesh pairs answered from the pair cache
   std::size_t punch_through = 0;   // patches deeper than ε (real surfaces overlap)
   double max_penetration = 0.0;    // max δ over patches [m]
   std::vector<BodyId> removed;     // bodies that left the domain in this step
