@@ -24,21 +24,8 @@ TEST(Allocation, AStepAllocatesNothingOnceItsBuffersHaveGrown) {
   test::add_obstacle(w, value(make_hopper(HopperParams{})), "hopper");
   test::add_floor(w, 0.3);
   Random rng(3);
-  for (int iz = 0; iz < 4; ++iz)
-    for (int iy = 0; iy < 3; ++iy)
-      for (int ix = 0; ix < 3; ++ix) {
-        BodyDesc d;
-        d.position = Vec3{(ix - 1) * 0.024, (iy - 1) * 0.024, 0.02 + iz * 0.024};
-        d.orientation = Quat::from_axis_angle(rng.unit_vector(), rng.uniform(0.0, 6.28));
-        d.velocity = rng.unit_vector() * 0.5;
-        if ((ix + iy + iz) % 2) {
-          auto mesh = make_granulate({.radius = 0.0052, .triangles = 20, .seed = rng.next_u64()});
-          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
-          ASSERT_TRUE(w.add_mesh(*shape, d).has_value());
-        } else {
-          ASSERT_TRUE(w.add_sphere(0.005, d).has_value());
-        }
-      }
+  test::add_funnel_lattice(w, rng, 4, 0.5, 0.0,
+                           [](int ix, int iy, int iz) { return (ix + iy + iz) % 2 ? 20 : 0; });
   for (int i = 0; i < 20000; ++i) ASSERT_TRUE(w.step().ok());
   const long before = g_allocations.load();
   std::size_t contacts = 0, allocating_steps = 0;

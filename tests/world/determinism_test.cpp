@@ -185,22 +185,10 @@ TEST(Determinism, FacePlanesOfObstaclesChangeNoContact) {
     EXPECT_EQ(w.shape_mesh(w.shape(hopper)).triangle_count(), fine ? 256u : 64u);
     add_floor(w, 0.3);  // closes the outlet
     Random rng(31);
-    // 3 x 3 columns of 3 granulates inside the funnel (half-width 25 mm at the outlet, 53 mm at
-    // 50 mm), thrown at 2 m/s: the outer columns reach the walls within a few milliseconds.
-    for (int iz = 0; iz < 3; ++iz)
-      for (int iy = 0; iy < 3; ++iy)
-        for (int ix = 0; ix < 3; ++ix) {
-          BodyDesc d;
-          d.position = Vec3{(ix - 1) * 0.024, (iy - 1) * 0.024, 0.02 + iz * 0.024};
-          d.orientation = Quat::from_axis_angle(rng.unit_vector(), rng.uniform(0.0, 6.28));
-          d.velocity = rng.unit_vector() * 2.0;
-          d.angular_velocity = rng.unit_vector() * 20.0;
-          auto mesh = make_granulate({.radius = 0.0052,
-                                      .triangles = (ix + iy + iz) % 2 ? 10 : 20,
-                                      .seed = rng.next_u64()});
-          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
-          EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
-        }
+    // 3 x 3 columns of 3 granulates, thrown at 2 m/s: the outer columns reach the walls within
+    // a few milliseconds.
+    test::add_funnel_lattice(w, rng, 3, 2.0, 20.0,
+                             [](int ix, int iy, int iz) { return (ix + iy + iz) % 2 ? 10 : 20; });
     return w;
   };
   for (const bool fine : {false, true}) {
@@ -241,24 +229,9 @@ TEST(Determinism, PairCacheChangesNoContact) {
     test::add_obstacle(w, test::subdivided(value(make_hopper(HopperParams{})), 1), "hopper");
     add_floor(w, 0.3);  // closes the outlet
     Random rng(47);
-    for (int iz = 0; iz < 4; ++iz)
-      for (int iy = 0; iy < 3; ++iy)
-        for (int ix = 0; ix < 3; ++ix) {
-          BodyDesc d;
-          d.position = Vec3{(ix - 1) * 0.024, (iy - 1) * 0.024, 0.02 + iz * 0.024};
-          d.orientation = Quat::from_axis_angle(rng.unit_vector(), rng.uniform(0.0, 6.28));
-          d.velocity = rng.unit_vector() * 1.0;
-          d.angular_velocity = rng.unit_vector() * 40.0;
-          if ((ix + 2 * iy + iz) % 7 == 0) {
-            EXPECT_TRUE(w.add_sphere(0.005, d).has_value());
-            continue;
-          }
-          auto mesh = make_granulate({.radius = 0.0052,
-                                      .triangles = (ix + iy + iz) % 2 ? 10 : 20,
-                                      .seed = rng.next_u64()});
-          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
-          EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
-        }
+    test::add_funnel_lattice(w, rng, 4, 1.0, 40.0, [](int ix, int iy, int iz) {
+      return (ix + 2 * iy + iz) % 7 == 0 ? 0 : ((ix + iy + iz) % 2 ? 10 : 20);
+    });
     return w;
   };
   World with = scene(true), without = scene(false);

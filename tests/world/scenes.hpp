@@ -107,4 +107,32 @@ inline BodyId add_sphere(World& w, double r, const Vec3& centre, const Vec3& vel
   return *id;
 }
 
+// Bodies on a 3 x 3 x `layers` lattice inside the SPEC §6 funnel (24 mm pitch, the lowest layer
+// at z = 20 mm; the funnel's half-width is 25 mm at the outlet, 53 mm at 50 mm), each turned at
+// random and thrown at `speed` in a random direction, spun at `spin` about another (no draw when
+// 0): a sphere of radius 5 mm where triangles(ix, iy, iz) is 0, else a granulate of that many
+// triangles and radius 5.2 mm, its own shape.
+template <class Triangles>
+void add_funnel_lattice(World& w, Random& rng, int layers, double speed, double spin,
+                        Triangles&& triangles) {
+  for (int iz = 0; iz < layers; ++iz)
+    for (int iy = 0; iy < 3; ++iy)
+      for (int ix = 0; ix < 3; ++ix) {
+        BodyDesc d;
+        d.position = Vec3{(ix - 1) * 0.024, (iy - 1) * 0.024, 0.02 + iz * 0.024};
+        d.orientation = Quat::from_axis_angle(rng.unit_vector(), rng.uniform(0.0, 6.28));
+        d.velocity = rng.unit_vector() * speed;
+        if (spin != 0.0) d.angular_velocity = rng.unit_vector() * spin;
+        const int n = triangles(ix, iy, iz);
+        if (n == 0) {
+          EXPECT_TRUE(w.add_sphere(0.005, d).has_value());
+          continue;
+        }
+        auto mesh = make_granulate({.radius = 0.0052, .triangles = n, .seed = rng.next_u64()});
+        auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
+        ASSERT_TRUE(shape.has_value());
+        EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
+      }
+}
+
 }  // namespace tridem::test
