@@ -206,7 +206,7 @@ struct World::Impl {
   std::vector<MeshWorld> mesh_world;  // one per body (empty for spheres)
 
   // Broad phase over free bodies.
-  std::vector<BodyId> particles;  // active free bodies, ascending id
+  std::vector<BodyId> particles;  // free bodies, removed ones too (see broad_phase), ascending id
   std::vector<BodyId> obstacles;  // active fixed and kinematic bodies, ascending id
   std::vector<Vec3> particle_centres;
   std::vector<double> particle_radii;
@@ -659,11 +659,18 @@ void World::Impl::broad_phase() {
     if (active[i] && kinds[i] == BodyKind::mesh && motions[i] != Motion::fixed)
       update_mesh_world(static_cast<BodyId>(i));
   }
+  // A removed particle stays in the broad phase's list where it was removed (its state no longer
+  // changes), so that a removal does not force a rebuild of the Verlet list, which it did while
+  // the 10.8k hopper spills (a rebuild every 3 steps, 1.6 ms per step); its pairs are skipped
+  // below. The list keeps holding every pair of the others within range: it only depends on
+  // their displacements since the rebuild.
   particles.clear();
   obstacles.clear();
   for (std::size_t i = 0; i < states.size(); ++i) {
-    if (!active[i]) continue;
-    (motions[i] == Motion::free ? particles : obstacles).push_back(static_cast<BodyId>(i));
+    if (motions[i] == Motion::free)
+      particles.push_back(static_cast<BodyId>(i));
+    else if (active[i])
+      obstacles.push_back(static_cast<BodyId>(i));
   }
   particle_centres.resize(particles.size());
   particle_radii.resize(particles.size());
@@ -677,7 +684,7 @@ void World::Impl::broad_phase() {
     particle_centres[k] = states[particles[k]].position;
     particle_radii[k] = radii[particles[k]];
   }
-  broad->update(particle_centres, particle_radii);
+  stats.neighbour_list_rebuilt = broad->update(particle_centres, particle_radii);
 
   // Candidates in a canonical order: particle pairs in ascending (a, b), then every particle
   // against the obstacles whose box it may touch. Orientation of a pair: a sphere is always a;
@@ -690,12 +697,14 @@ void World::Impl::broad_phase() {
     return swap ? Candidate{j, i} : Candidate{i, j};
   };
   for (const auto& [pi, pj] : broad->pairs())
-    candidates.push_back(oriented(particles[pi], particles[pj]));
+    if (active[particles[pi]] && active[particles[pj]])
+      candidates.push_back(oriented(particles[pi], particles[pj]));
   const double reach = box_margin;
   for (BodyId o : obstacles) {
     const Aabb ob = grown(body_box(o), reach);
     for (std::size_t k = 0; k < particles.size(); ++k) {
-      if (overlaps(ob, sphere_bounds(particle_centres[k], particle_radii[k])))
+      if (active[particles[k]] &&
+          overlaps(ob, sphere_bounds(particle_centres[k], particle_radii[k])))
         obstacle_candidates.push_back(oriented(particles[k], o));
     }
   }

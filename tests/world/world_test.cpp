@@ -97,6 +97,38 @@ TEST(World, BodiesLeavingTheDomainAreRemovedAndReported) {
   EXPECT_TRUE(w.active(stay));
 }
 
+TEST(World, ARemovalNeitherRebuildsTheNeighbourListNorKeepsTheRemovedBodysPairs) {
+  // Two spheres 0.5 mm apart, one drifting out through the domain's wall at 0.1 m/s: it leaves
+  // after ~20 steps of 1e-4 s, having moved 0.2 mm, under half the skin (ε = 1 mm): the Verlet
+  // list is not rebuilt for the removal (it was, when removed bodies left it), and neither the
+  // candidates nor the contacts hold the removed body from then on.
+  WorldSettings s;
+  s.gravity = {0, 0, 0};
+  s.dt = 1e-4;
+  s.domain = {{-1, -1, -1}, {1, 1, 1}};
+  World w = test::make_world(s, test::material(1e-6));  // a stiffness too soft to push apart
+  const BodyId stay = add_sphere(w, 0.002, {0.9953, 0, 0});
+  const BodyId leave = add_sphere(w, 0.002, {0.9998, 0, 0}, {0.1, 0, 0});
+  int removed_at = -1;
+  for (int i = 0; i < 40; ++i) {
+    ASSERT_TRUE(w.step().ok());
+    const StepStats& st = w.stats();
+    if (i > 0) EXPECT_FALSE(st.neighbour_list_rebuilt) << "step " << i;
+    for (BodyId r : st.removed)
+      if (r == leave) removed_at = i;
+    if (removed_at < 0) {
+      EXPECT_EQ(st.candidate_pairs, 1u) << "step " << i;
+      EXPECT_EQ(w.contacts().size(), 1u) << "step " << i;
+    } else if (i > removed_at) {
+      EXPECT_EQ(st.candidate_pairs, 0u) << "step " << i;
+      EXPECT_TRUE(w.contacts().empty()) << "step " << i;
+    }
+  }
+  EXPECT_GT(removed_at, 10);
+  EXPECT_FALSE(w.active(leave));
+  EXPECT_TRUE(w.active(stay));
+}
+
 TEST(World, StepReportsNonFiniteStatesNamingTheBody) {
   WorldSettings s;
   World w = test::make_world(s);
