@@ -583,10 +583,7 @@ bool far_in_front(const Vec3& p, const Triangle& t, const Vec3& n, double limit,
   const Vec3 ab = t.b - t.a, ac = t.c - t.a;
   const double n2 = norm2(n);
   if (!(n2 > 1e-8 * norm2(ab) * norm2(ac))) return false;
-  const double size =
-      std::max({std::fabs(p.x), std::fabs(p.y), std::fabs(p.z), std::fabs(t.a.x), std::fabs(t.a.y),
-                std::fabs(t.a.z), std::fabs(t.b.x), std::fabs(t.b.y), std::fabs(t.b.z),
-                std::fabs(t.c.x), std::fabs(t.c.y), std::fabs(t.c.z)});
+  const double size = std::max({max_abs(p), max_abs(t.a), max_abs(t.b), max_abs(t.c)});
   const double pad = 1e-9 * size;
   const double lim = limit + pad;
   const double h = dot(p - t.a, n);  // |n| × the height

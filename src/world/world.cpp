@@ -130,10 +130,12 @@ std::vector<Aabb> local_boxes(const TriangleMesh& m) {
 // A triangle's normal made from any two of its edges is good to ~ε / sin(angle) of the angle
 // between them: with the sine of each of its angles at least this, to ~1e-12.
 constexpr double kSliverSine = 1e-4;
-bool well_shaped(const Triangle& x) {
+// n: the triangle's area normal cross(b − a, c − a).
+bool well_shaped(const Triangle& x, const Vec3& n) {
   const double ab = norm(x.b - x.a), bc = norm(x.c - x.b), ca = norm(x.a - x.c);
-  return norm(cross(x.b - x.a, x.c - x.a)) > kSliverSine * std::max({ab * ca, ab * bc, bc * ca});
+  return norm(n) > kSliverSine * std::max({ab * ca, ab * bc, bc * ca});
 }
+bool well_shaped(const Triangle& x) { return well_shaped(x, cross(x.b - x.a, x.c - x.a)); }
 // No sliver among the mesh's triangles (the face-plane cull of the narrow phase trusts the
 // normals of a scanned mesh's triangles through the kernel's distance).
 bool well_shaped(const TriangleMesh& m) {
@@ -143,10 +145,7 @@ bool well_shaped(const TriangleMesh& m) {
 }
 
 // The largest absolute coordinate of a box: the size against which round-off is measured.
-double max_abs(const Aabb& b) {
-  return std::max({std::abs(b.min.x), std::abs(b.min.y), std::abs(b.min.z), std::abs(b.max.x),
-                   std::abs(b.max.y), std::abs(b.max.z)});
-}
+double max_abs(const Aabb& b) { return std::max(max_abs(b.min), max_abs(b.max)); }
 
 // The threshold of the separating-plane culls (the GJK slabs and the face planes) for two bodies
 // in boxes a and b: the range plus 1e-6 of it plus 1e-9 of the coordinates' size, orders of
@@ -381,6 +380,11 @@ struct World::Impl {
   std::vector<std::uint8_t> pair_cached, previous_pair_cached;
   double pair_slack = 0.0;
   bool reuse_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cur);
+  void keep_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cache,
+                  std::span<const TrianglePair> pairs);
+  static std::span<const TrianglePair> kept_pairs(const ThreadScratch& ts, const PairCache& c) {
+    return {ts.pair_pool.data() + c.begin, c.count};
+  }
   // By candidate: its patches in previous_contacts, and its index among the last step's
   // candidates (kNoCandidate for a new pair).
   std::vector<std::pair<std::uint32_t, std::uint32_t>> previous_range;
@@ -835,19 +839,26 @@ bool World::Impl::reuse_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cur
   };
   const Vec3& pa = states[c.a].position;
   const Vec3& pb = states[c.b].position;
-  const double size = std::max({std::abs(pa.x), std::abs(pa.y), std::abs(pa.z), std::abs(pb.x),
-                                std::abs(pb.y), std::abs(pb.z), radii[c.a], radii[c.b]});
+  const double size = std::max({max_abs(pa), max_abs(pb), radii[c.a], radii[c.b]});
   const double motion = norm((pa - pb) - (prev.a.position - prev.b.position)) +
                         turn(c.a, prev.a.orientation) + turn(c.b, prev.b.orientation);
   if (!(motion <= pair_slack - 1e-6 * pair_slack - 1e-9 * size)) return false;
-  const std::vector<TrianglePair>& from = scratch[prev.pool].previous_pair_pool;
-  cur = prev;
-  cur.pool = static_cast<std::uint32_t>(&ts - scratch.data());
-  cur.begin = static_cast<std::uint32_t>(ts.pair_pool.size());
-  ts.pair_pool.insert(ts.pair_pool.end(), from.begin() + prev.begin,
-                      from.begin() + prev.begin + prev.count);
-  pair_cached[k] = 1;
+  cur.a = prev.a;
+  cur.b = prev.b;
+  keep_pairs(k, ts, cur,
+             std::span<const TrianglePair>(
+                 scratch[prev.pool].previous_pair_pool.data() + prev.begin, prev.count));
   return true;
+}
+
+// Candidate k's list becomes `pairs`, appended to this thread's pool.
+void World::Impl::keep_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cache,
+                             std::span<const TrianglePair> pairs) {
+  cache.pool = static_cast<std::uint32_t>(&ts - scratch.data());
+  cache.begin = static_cast<std::uint32_t>(ts.pair_pool.size());
+  cache.count = static_cast<std::uint32_t>(pairs.size());
+  ts.pair_pool.insert(ts.pair_pool.end(), pairs.begin(), pairs.end());
+  pair_cached[k] = 1;
 }
 
 void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
@@ -952,11 +963,6 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     if (caching && reuse_pairs(k, ts, cache)) {
       plane_normals[k] = previous_plane_normals[previous_candidate[k]];
       ++ts.cached_pairs;
-      ts.tested += cache.count;
-      ts.culled += all_pairs - cache.count;
-      mesh_mesh(view(c.a), view(c.b),
-                std::span<const TrianglePair>(ts.pair_pool.data() + cache.begin, cache.count),
-                params, ts.previous, ts.narrow, ts.pair_out);
     } else {
       const double slack = caching ? pair_slack : 0.0;
       const double margin = box_margin + slack;
@@ -972,8 +978,7 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
         if (large_tree) {
           const Aabb body = grown(ws.box, margin);
           const Vec3& p = states[tree].position;
-          const double size =
-              max_abs(body) + std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+          const double size = max_abs(body) + max_abs(p);
           ts.triangles.clear();
           body_bvh(tree).query(grown(transformed(body, rt, tt), 1e-9 * size), ts.triangles);
           if (ts.triangles.empty()) return;
@@ -1033,8 +1038,8 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
           const Triangle tri{p0, wt.vertices[tree_tris[t][1]], wt.vertices[tree_tris[t][2]]};
           // A sliver's normal is noise: with every angle's sine at least kSliverSine the heights
           // are within ~1e-11 of the coordinates' size; thinner triangles are not tested.
-          if (!well_shaped(tri)) return false;
           const Vec3 n = cross(tri.b - p0, tri.c - p0);
+          if (!well_shaped(tri, n)) return false;
           const Vec3 u = n / norm(n);
           double h_min = inf, h_max = -inf;
           auto straddles = [&](const Vec3& v) {
@@ -1116,18 +1121,14 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
       if (caching) {
         cache.a = {states[c.a].position, states[c.a].orientation};
         cache.b = {states[c.b].position, states[c.b].orientation};
-        cache.pool = static_cast<std::uint32_t>(&ts - scratch.data());
-        cache.begin = static_cast<std::uint32_t>(ts.pair_pool.size());
-        cache.count = static_cast<std::uint32_t>(ts.triangle_pairs.size());
-        ts.pair_pool.insert(ts.pair_pool.end(), ts.triangle_pairs.begin(), ts.triangle_pairs.end());
-        pair_cached[k] = 1;
+        keep_pairs(k, ts, cache, ts.triangle_pairs);
       }
-      ts.tested += ts.triangle_pairs.size();
-      ts.culled += all_pairs - ts.triangle_pairs.size();
-      if (!ts.triangle_pairs.empty())
-        mesh_mesh(view(c.a), view(c.b), ts.triangle_pairs, params, ts.previous, ts.narrow,
-                  ts.pair_out);
     }
+    const std::span<const TrianglePair> pairs = caching ? kept_pairs(ts, cache) : ts.triangle_pairs;
+    ts.tested += pairs.size();
+    ts.culled += all_pairs - pairs.size();
+    if (!pairs.empty())
+      mesh_mesh(view(c.a), view(c.b), pairs, params, ts.previous, ts.narrow, ts.pair_out);
   }
   for (PatchGeometry& p : ts.pair_out) {
     if (p.previous >= 0) p.previous += first_previous;

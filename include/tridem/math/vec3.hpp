@@ -1,6 +1,7 @@
 // Vec3: an aggregate of three doubles, SI units wherever it holds a physical quantity.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 namespace tridem {
@@ -54,6 +55,10 @@ constexpr Vec3 cwise_min(const Vec3& a, const Vec3& b) {
 }
 constexpr Vec3 cwise_max(const Vec3& a, const Vec3& b) {
   return {a.x > b.x ? a.x : b.x, a.y > b.y ? a.y : b.y, a.z > b.z ? a.z : b.z};
+}
+// The largest absolute coordinate: the size against which round-off is measured.
+inline double max_abs(const Vec3& a) {
+  return std::max({std::fabs(a.x), std::fabs(a.y), std::fabs(a.z)});
 }
 inline bool is_finite(const Vec3& a) {
   return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z);
