@@ -19,10 +19,7 @@ TEST(Allocation, AStepAllocatesNothingOnceItsBuffersHaveGrown) {
   WorldSettings s;
   s.threads = 1;
   s.dt = 1e-5;
-  s.domain = {{-0.3, -0.3, -0.2}, {0.3, 0.3, 0.5}};
-  World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
-  test::add_obstacle(w, value(make_hopper(HopperParams{})), "hopper");
-  test::add_floor(w, 0.3);
+  World w = test::funnel_world(s, value(make_hopper(HopperParams{})));
   Random rng(3);
   test::add_funnel_lattice(w, rng, 4, 0.5, 0.0,
                            [](int ix, int iy, int iz) { return (ix + iy + iz) % 2 ? 20 : 0; });

@@ -179,11 +179,8 @@ TEST(Determinism, FacePlanesOfObstaclesChangeNoContact) {
     s.threads = 1;
     s.dt = 2e-6;
     s.separating_planes = planes;
-    s.domain = {{-0.3, -0.3, -0.2}, {0.3, 0.3, 0.5}};
-    World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
-    const BodyId hopper = test::add_obstacle(w, funnel(fine), "hopper");
-    EXPECT_EQ(w.shape_mesh(w.shape(hopper)).triangle_count(), fine ? 256u : 64u);
-    add_floor(w, 0.3);  // closes the outlet
+    World w = test::funnel_world(s, funnel(fine));
+    EXPECT_EQ(w.shape_mesh(w.shape(0)).triangle_count(), fine ? 256u : 64u);
     Random rng(31);
     // 3 x 3 columns of 3 granulates, thrown at 2 m/s: the outer columns reach the walls within
     // a few milliseconds.
@@ -224,10 +221,7 @@ TEST(Determinism, PairCacheChangesNoContact) {
     s.threads = 1;
     s.dt = 1e-5;
     s.pair_cache = cache;
-    s.domain = {{-0.3, -0.3, -0.2}, {0.3, 0.3, 0.5}};
-    World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
-    test::add_obstacle(w, test::subdivided(value(make_hopper(HopperParams{})), 1), "hopper");
-    add_floor(w, 0.3);  // closes the outlet
+    World w = test::funnel_world(s, test::subdivided(value(make_hopper(HopperParams{})), 1));
     Random rng(47);
     test::add_funnel_lattice(w, rng, 4, 1.0, 40.0, [](int ix, int iy, int iz) {
       return (ix + 2 * iy + iz) % 7 == 0 ? 0 : ((ix + iy + iz) % 2 ? 10 : 20);
@@ -271,10 +265,8 @@ TEST(Determinism, TriangleCacheChangesNoContact) {
     s.threads = 1;
     s.dt = 2e-5;
     s.triangle_cache = cache;
-    s.domain = {{-0.3, -0.3, -0.2}, {0.3, 0.3, 0.5}};
-    World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
-    test::add_obstacle(w, value(make_hopper(HopperParams{})), "hopper");
-    add_floor(w, 0.3, 30);  // 1 cm squares; closes the outlet: the spheres pile up on it
+    // The floor in 1 cm squares: the spheres pile up on it.
+    World w = test::funnel_world(s, value(make_hopper(HopperParams{})), 30);
     Random rng(5);
     // 3 x 3 columns of 6, inside the funnel (half-width 25 mm at the outlet, 53 mm at 50 mm).
     for (int iz = 0; iz < 6; ++iz)

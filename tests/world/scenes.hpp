@@ -107,6 +107,18 @@ inline BodyId add_sphere(World& w, double r, const Vec3& centre, const Vec3& vel
   return *id;
 }
 
+// The SPEC §6 funnel (body 0: `funnel`, the default hopper or a finer cut of it) with a floor
+// plate of 0.3 m closing its outlet (body 1, `floor_divisions` per face edge), in a domain of
+// ±0.3 m by −0.2 to 0.5 m, with the wood-like material of the funnel tests (k = 1e4 N/m,
+// damping 0.2, μ = 0.4, μ_r = 0.05). The domain is set here; the rest of `s` is the caller's.
+inline World funnel_world(WorldSettings s, const TriangleMesh& funnel, int floor_divisions = 1) {
+  s.domain = {{-0.3, -0.3, -0.2}, {0.3, 0.3, 0.5}};
+  World w = make_world(s, material(1e4, 0.2, 0.4, 0.05));
+  add_obstacle(w, funnel, "hopper");
+  add_floor(w, 0.3, floor_divisions);
+  return w;
+}
+
 // Bodies on a 3 x 3 x `layers` lattice inside the SPEC §6 funnel (24 mm pitch, the lowest layer
 // at z = 20 mm; the funnel's half-width is 25 mm at the outlet, 53 mm at 50 mm), each turned at
 // random and thrown at `speed` in a random direction, spun at `spin` about another (no draw when
