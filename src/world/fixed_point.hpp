@@ -13,6 +13,7 @@
 // as non-finite or blowing up long before). Relative rounding for a 1e-9 N force: 1e-15.
 #pragma once
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -36,21 +37,25 @@ class FixedSum {
   }
   // x · 2^80 truncated toward zero, for |x| < 2^46: the same integer as
   // static_cast<int128>(x * scale), without libgcc's slow generic conversion (__fixdfti, 10 %
-  // of a sphere hopper's step). With a = |x| 2^80 < 2^126 (exact: a power-of-two scaling),
-  // hi = trunc(a / 2^64) < 2^62 and r = a − hi 2^64 are exact (r is a's bits below 2^64, at most
-  // 53 of them), so trunc(a) = hi 2^64 + trunc(r).
-  // r < 2^64 is cut once more at 2^32 (r1 = r − t1 2^32 is r's bits below 2^32, exact), so that
-  // every conversion is a signed one of a value below 2^63: an unsigned conversion of r, which
-  // reaches 2^63 half of the time, compiles to a branch on it that mispredicts every other term.
+  // of a sphere hopper's step), and without any conversion at all: a finite double is
+  // m · 2^(E − 1075) with m its 53-bit significand (the hidden bit set when E > 0) and E its
+  // biased exponent, so |x| 2^80 = m · 2^s with s = E − 995, and its truncation is m << s for
+  // s >= 0 (s <= 73 below 2^46: the result stays below 2^126) and m >> −s below (0 once
+  // −s >= 64, and for every subnormal, whose value is below 2^-1022). Integer operations only:
+  // the three conversions of a split at 2^64 and 2^32 that it replaces made the gather of the
+  // peers' sphere hopper 25 % slower. The sign is applied as (v ^ σ) − σ, σ = 0 or −1.
   static int128 to_fixed(double x) {
-    const double a = std::fabs(x) * scale;
-    const auto hi = static_cast<std::int64_t>(a * 0x1.0p-64);
-    const double r = a - static_cast<double>(hi) * 0x1.0p64;
-    const auto t1 = static_cast<std::int64_t>(r * 0x1.0p-32);
-    const auto t0 = static_cast<std::int64_t>(r - static_cast<double>(t1) * 0x1.0p32);
-    const int128 v =
-        (static_cast<int128>(hi) << 64) + (static_cast<int128>(t1) << 32) + static_cast<int128>(t0);
-    return x < 0 ? -v : v;
+    const auto bits = std::bit_cast<std::uint64_t>(x);
+    const auto biased = static_cast<int>((bits >> 52) & 0x7ff);
+    const std::uint64_t m = (bits & 0xfffffffffffffULL) | (biased != 0 ? 1ULL << 52 : 0);
+    const int s = biased - 1075 + 80;
+    int128 v = 0;
+    if (s >= 0)
+      v = static_cast<int128>(m) << s;
+    else if (s > -64)
+      v = static_cast<int128>(m >> -s);
+    const int128 sign = -static_cast<int128>(bits >> 63);
+    return (v ^ sign) - sign;
   }
   double value() const {
     if (non_finite_) return std::numeric_limits<double>::quiet_NaN();

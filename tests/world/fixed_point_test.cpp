@@ -18,19 +18,15 @@ using int128 = FixedSum::int128;
 int128 plain(double x) { return static_cast<int128>(x * FixedSum::scale); }
 
 TEST(FixedPoint, FastConversionIsTheExactTruncation) {
-  // Every magnitude the sums see (1e-30 .. 2^46), both signs, and the edges where the split at
-  // 2^64 (in units of 2^-80: x = 2^-16) and the truncation of a fraction matter.
-  std::vector<double> xs = {0.0,
-                            -0.0,
-                            1e-300,
-                            0x1.0p-80,
-                            0x1.8p-81,
-                            0x1.0p-16,
-                            0x1.fffffffffffffp-17,
-                            0x1.0000000000001p-16,
-                            1.0,
-                            0x1.fffffffffffffp45,
-                            1e13};
+  // Every magnitude the sums see (1e-30 .. 2^46), both signs, and the edges where the integer
+  // crosses 2^64 (in units of 2^-80: x = 2^-16) and the truncation of a fraction matter.
+  std::vector<double> xs = {0.0, -0.0, 1e-300, 0x1.0p-80, 0x1.8p-81, 0x1.0p-16,
+                            // Where the shift of the significand changes direction (2^-28) and
+                            // where it drops the last bits (2^-81 .. 2^-80), the smallest
+                            // normal and a subnormal.
+                            0x1.0p-28, 0x1.fffffffffffffp-29, 0x1.0000000000001p-28,
+                            0x1.fffffffffffffp-81, 0x1.0p-1022, 4.9e-324, 0x1.fffffffffffffp-17,
+                            0x1.0000000000001p-16, 1.0, 0x1.fffffffffffffp45, 1e13};
   Random rng(3);
   for (int k = 0; k < 200000; ++k) {
     const double mantissa = rng.uniform(1.0, 2.0);
