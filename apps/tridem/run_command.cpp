@@ -92,6 +92,12 @@ void add_run_commands(CLI::App& app, int& exit_code) {
   r->add_option("--end-time", run->end_time, "Simulated end time [s] instead of the scenario's");
   r->add_option("--resume", run->resume,
                 "Continue from this checkpoint (written by a run of the same scenario file)");
+  r->add_option("--checkpoint-wall", run->checkpoint_wall,
+                "Also write a checkpoint after every this many seconds of wall time, so that a "
+                "run killed without warning loses at most that much work (0: off; changes no "
+                "result)")
+      ->check(seconds_check(true))
+      ->capture_default_str();
   r->add_flag("--quiet", run->quiet, "No progress output");
   r->callback([run, &exit_code] { exit_code = run_scenario(*run).code; });
 }

@@ -516,6 +516,8 @@ int Runner::run() {
   int code = 0;
   bool checkpoint_written = false;
   const double ckpt_every = s_.output.checkpoint_every;
+  auto last_checkpoint = std::chrono::steady_clock::now();
+  bool wall_checkpoints = false;  // one was written for the wall time: the run is a long one
   while (world_.time() + 0.5 * world_.time_step() < end_time_) {
     const StepStatus st = world_.step();
     if (s_.hopper) discharge_.update(s_, world_);
@@ -537,8 +539,16 @@ int Runner::run() {
       code = 2;
       break;
     }
-    if (due(ckpt_every, r_.next_checkpoint)) {
-      r_.next_checkpoint = next_index(ckpt_every);
+    const bool ckpt_due = due(ckpt_every, r_.next_checkpoint);
+    if (ckpt_due) r_.next_checkpoint = next_index(ckpt_every);
+    // The wall clock is read every 64 steps only (a step of a small scene takes microseconds).
+    const bool wall_due =
+        o_.checkpoint_wall > 0 && world_.step_count() % 64 == 0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint).count() >=
+            o_.checkpoint_wall;
+    if (ckpt_due || wall_due) {
+      last_checkpoint = std::chrono::steady_clock::now();
+      wall_checkpoints = wall_checkpoints || wall_due;
       Result<void> c = write_checkpoint();
       if (!c) {
         status = "output_error";
@@ -575,7 +585,7 @@ int Runner::run() {
 
   // A checkpoint at the end: always after trouble or an interruption, and at the end of a run
   // that writes checkpoints (so that it can be extended with a later --end-time).
-  if (code != 0 || ckpt_every > 0) {
+  if (code != 0 || ckpt_every > 0 || wall_checkpoints) {
     if (!checkpoint_written) {
       Result<void> c = write_checkpoint();
       if (!c) {
@@ -643,6 +653,10 @@ RunResult run_scenario(const RunOptions& o) {
   if (o.end_time != -1.0 && !(o.end_time > 0 && std::isfinite(o.end_time)))
     return failed(
         fmt::format("tridem run: --end-time must be a finite number > 0, got {}", o.end_time));
+  if (!(o.checkpoint_wall >= 0 && std::isfinite(o.checkpoint_wall)))
+    return failed(
+        fmt::format("tridem run: --checkpoint-wall must be a finite number of seconds >= 0, got {}",
+                    o.checkpoint_wall));
   Result<std::string> bytes = io_detail::read_file(o.file);
   if (!bytes) return failed(fmt::format("tridem run: {}", bytes.error().message));
   Result<Scenario> sc = load_scenario(o.file, o.overrides);

@@ -21,6 +21,9 @@
 
 namespace tridem::cli {
 
+// --checkpoint-wall's default, s: ten minutes of work at most lost by a run that is killed.
+inline constexpr double kDefaultCheckpointWall = 600.0;
+
 struct RunOptions {
   std::string file;                    // the scenario file
   std::vector<std::string> overrides;  // --set KEY=VALUE, in order
@@ -28,8 +31,13 @@ struct RunOptions {
   int threads = -1;                    // -1: the scenario's
   double end_time = -1.0;              // -1: the scenario's
   std::string resume;                  // checkpoint to continue from
-  bool quiet = false;                  // no progress output
-  std::string label;                   // prefix of progress lines (the study's variant)
+  // Also write a checkpoint whenever this much wall time (s) has passed since the last one
+  // (0: only the scenario's checkpoint_every): a run killed without warning (SIGKILL, a node
+  // lost, a batch system's hard limit) loses at most this much work. Not part of the scenario:
+  // it changes no result, so a run may be resumed with another value.
+  double checkpoint_wall = kDefaultCheckpointWall;
+  bool quiet = false;  // no progress output
+  std::string label;   // prefix of progress lines (the study's variant)
 };
 
 struct RunResult {

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "../../src/io/atomic_file.hpp"
+#include "run_command.hpp"
 #include "runner.hpp"
 #include "study_scenarios.hpp"
 #include "tridem/output/figures.hpp"
@@ -113,6 +114,7 @@ struct StudyOptions {
   double end_time = -1;           // -1: the scenarios' (8 s), or kQuickEndTime with --quick
   std::vector<std::string> only;  // variant names or folders; empty: all six
   bool report = false;            // tables from the finished runs only; nothing is run
+  double checkpoint_wall = kDefaultCheckpointWall;  // s of wall time between checkpoints
 };
 
 // --quick: fewer particles of the same size, and a shorter time limit.
@@ -460,6 +462,7 @@ int run_study(const StudyOptions& o) {
       if (v.random) ro.overrides.push_back(fmt::format("lattice.seed={}", seed + v.seed_offset));
       ro.end_time = end_time;
       ro.threads = o.threads;
+      ro.checkpoint_wall = o.checkpoint_wall;  // not an input: a resumed run may change it
       ro.quiet = false;
       ro.label = v.random ? fmt::format("{} seed {}/{}", v.name, seed, runs) : v.name;
       const fs::path dir = vdir / (v.random ? fmt::format("seed{}", seed) : std::string("run"));
@@ -610,11 +613,16 @@ void add_study_commands(CLI::App& app, int& exit_code) {
   s->add_option("--threads", o->threads, "Threads per run (0 = all cores; default: the scenarios')")
       ->check(CLI::Range(0, 4096));
   s->add_option("--end-time", o->end_time, "Time limit of every run [s] (default 8)")
-      ->check(CLI::PositiveNumber);
+      ->check(seconds_check(false));
   s->add_option("--variants", o->only,
                 "Only these variants (names or folders: sphere, triangle, sphere_nonuniform, "
                 "triangle_nonuniform, triangle10, triangle60)")
       ->delimiter(',');
+  s->add_option("--checkpoint-wall", o->checkpoint_wall,
+                "Also checkpoint every run after every this many seconds of wall time (0: off; "
+                "changes no result: a study resumed with another value reuses its runs)")
+      ->check(seconds_check(true))
+      ->capture_default_str();
   s->add_flag("--report", o->report,
               "Run nothing: write the tables and pictures from the runs that have finished (of a "
               "study still running, or left unfinished), naming those that have not");

@@ -6,6 +6,7 @@ Prints 'N passed, N failed'; exits non-zero on a failure.
 """
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -260,6 +261,43 @@ p.send_signal(signal.SIGTERM)
 p.communicate(timeout=60)
 check("SIGTERM: exit 143, interrupted",
       p.returncode == 143 and summary("term").get("status") == "interrupted", p.returncode)
+
+# --- --checkpoint-wall: a run killed without warning (SIGKILL: no handler runs) ----------------
+# The scenario writes no checkpoints of its own (checkpoint_every = 0), so the only checkpoint a
+# killed run can leave is one written for the wall time; resuming it gives the straight run.
+nockpt = write("nockpt.toml", SMALL % {"extra": "", "nz": 2, "ckpt": "0"})
+p = subprocess.Popen([tridem, "run", nockpt, "--out", "killed", "--end-time", "50",
+                      "--checkpoint-wall", "0.3", "--quiet"],
+                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+deadline = time.time() + 60
+while not os.path.exists("killed/checkpoint.bin") and time.time() < deadline:
+    time.sleep(0.1)
+time.sleep(0.5)
+p.send_signal(signal.SIGKILL)
+p.communicate(timeout=60)
+check("--checkpoint-wall: a killed run leaves a checkpoint",
+      p.returncode == -signal.SIGKILL and os.path.exists("killed/checkpoint.bin"), p.returncode)
+# Resumed (with another --checkpoint-wall: it is not part of the run) to 0.02 s past the
+# checkpoint, which the resume names, and run straight to the same time.
+r = run("run", nockpt, "--resume", "killed/checkpoint.bin", "--checkpoint-wall", "0",
+        "--end-time", "1e-9")
+m = re.search(r"resumed from \S+ at t = ([0-9.e+-]+) s", r.stderr)
+t_kill = float(m.group(1)) if m else 0.0
+check("--checkpoint-wall: the checkpoint is past the start", t_kill > 0, r.stderr)
+t_end = str(round(t_kill + 0.02, 6))
+r = run("run", nockpt, "--resume", "killed/checkpoint.bin", "--checkpoint-wall", "0",
+        "--end-time", t_end, "--quiet")
+sk = summary("killed")
+r2 = run("run", nockpt, "--out", "killed_straight", "--end-time", t_end, "--quiet")
+check("--checkpoint-wall: the killed run resumes to the straight run",
+      r.returncode == 0 and r2.returncode == 0 and sk.get("status") == "end_time"
+      and sk.get("state_hash") == summary("killed_straight").get("state_hash")
+      and read("killed/traces.csv") == read("killed_straight/traces.csv"),
+      (r.stderr, sk.get("state_hash"), summary("killed_straight").get("state_hash")))
+check("--checkpoint-wall: a short run writes none (the default is 10 minutes)",
+      not os.path.exists("killed_straight/checkpoint.bin"))
+r = run("run", nockpt, "--checkpoint-wall", "-1", "--out", "t", "--quiet")
+check("--checkpoint-wall -1 refused", r.returncode != 0 and "seconds >= 0" in r.stderr, r.stderr)
 
 # --- a real example ------------------------------------------------------------------------------
 hopper = os.path.join(source, "scenarios", "hopper_small.toml")

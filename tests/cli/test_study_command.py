@@ -71,8 +71,9 @@ for d in ["t1/sphere/run", "t1/triangle_nonuniform/seed1", "t1/triangle_nonunifo
 check("tiny: the two seeds differ", open("t1/triangle_nonuniform/seed1/final_x.csv").read()
       != open("t1/triangle_nonuniform/seed2/final_x.csv").read())
 
-# Run again: finished runs are reused, the table is the same.
-r = run(*tiny, "--threads", "1", "--out", "t1")
+# Run again: finished runs are reused, the table is the same (also with another
+# --checkpoint-wall, which is not an input of a run).
+r = run(*tiny, "--threads", "1", "--out", "t1", "--checkpoint-wall", "5")
 check("rerun: reuses the finished runs", r.returncode == 0 and r.stderr.count("reused") == 3,
       r.stderr[-1000:])
 check("rerun: same table", strip(rows("t1/symmetry.csv")) == strip(a))
