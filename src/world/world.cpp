@@ -20,6 +20,7 @@
 #include "tridem/dynamics/integrator.hpp"
 #include "tridem/geometry/convex_separation.hpp"
 #include "tridem/geometry/mesh_validation.hpp"
+#include "work_shares.hpp"
 
 namespace tridem {
 
@@ -207,6 +208,11 @@ struct World::Impl {
   // Broad phase over free bodies.
   std::vector<BodyId> particles;  // free bodies, removed ones too (see broad_phase), ascending id
   std::vector<BodyId> obstacles;  // active fixed and kinematic bodies, ascending id
+  // Active free and kinematic bodies, ascending id: the items of the per-body loops that move
+  // bodies (world meshes, integration), so that each thread gets an equal share of the bodies
+  // that have work. Over all ids, removed particles (a fifth of the spilling 10.8k hopper, most
+  // of them in the lower ids) left the first thread 40 % fewer bodies than the second.
+  std::vector<BodyId> moving;
   std::vector<Vec3> particle_centres;
   std::vector<double> particle_radii;
   std::unique_ptr<BroadPhase> broad;
@@ -219,6 +225,7 @@ struct World::Impl {
   std::vector<Contact> contacts, previous_contacts;
   std::vector<std::int32_t> patch_previous;  // per new contact: index into previous_contacts
   std::vector<ThreadScratch> scratch;
+  WorkShares pair_shares;  // the narrow phase's pairs, handed out to its threads
   // Per contact: torques on a and b.
   std::vector<Vec3> contact_torque_a, contact_torque_b;
   // The same step's force on a and the two bodies of each contact, packed: the gather below reads
@@ -657,11 +664,15 @@ void World::Impl::start() {
 
 void World::Impl::broad_phase() {
   const int nt = thread_count();
-  // World geometry of moving meshes.
-#pragma omp parallel for schedule(static) num_threads(nt) if (states.size() >= kParallelItems)
-  for (std::size_t i = 0; i < states.size(); ++i) {
-    if (active[i] && kinds[i] == BodyKind::mesh && motions[i] != Motion::fixed)
-      update_mesh_world(static_cast<BodyId>(i));
+  moving.clear();
+  for (std::size_t i = 0; i < states.size(); ++i)
+    if (active[i] && motions[i] != Motion::fixed) moving.push_back(static_cast<BodyId>(i));
+  const auto nm = static_cast<std::int64_t>(moving.size());
+  // World geometry of moving meshes, each on the thread that integrates the body.
+#pragma omp parallel for schedule(static) num_threads(nt) if (moving.size() >= kParallelItems)
+  for (std::int64_t kk = 0; kk < nm; ++kk) {
+    const BodyId i = moving[static_cast<std::size_t>(kk)];
+    if (kinds[i] == BodyKind::mesh) update_mesh_world(i);
   }
   // A removed particle stays in the broad phase's list where it was removed (its state no longer
   // changes), so that a removal does not force a rebuild of the Verlet list, which it did while
@@ -1185,10 +1196,11 @@ void World::Impl::narrow_phase() {
   pair_cache.resize(candidates.size());
   std::swap(pair_cached, previous_pair_cached);
   pair_cached.assign(candidates.size(), 0);  // set by the mesh pairs that keep a list
-  // Chunks of 16 pairs or more, about 64 per thread: a chunk is an atomic shared by the threads,
-  // which costs ~0.5 µs when the two vCPUs sit on separate dies (docs/performance.md), while a
-  // Verlet-list pair of a free fall is a box test of ~40 ns.
-  const std::int64_t chunk = std::max<std::int64_t>(16, n / (64 * std::max(nt, 1)));
+  // Chunks of 16 pairs or more, about 64 per thread: taking a chunk is an atomic operation,
+  // which costs ~0.5 µs when another core touched it last and the two vCPUs sit on separate dies
+  // (docs/performance.md), while a Verlet-list pair of a free fall is a box test of ~40 ns.
+  const auto chunk =
+      static_cast<std::uint32_t>(std::max<std::int64_t>(16, n / (64 * std::max(nt, 1))));
   threaded_pairs = n >= kParallelPairs && states.size() >= kParallelItems;
   if (n >= kParallelPairs && !threaded_pairs) {
     std::int64_t mesh_pairs = 0;
@@ -1197,15 +1209,23 @@ void World::Impl::narrow_phase() {
           kinds[candidates[k].a] == BodyKind::mesh && kinds[candidates[k].b] == BodyKind::mesh;
     threaded_pairs = mesh_pairs >= kParallelPairs;
   }
+  // Each thread works through its own share of the pairs first (work_shares.hpp): the pairs
+  // come sorted by body, so the bodies whose pairs a thread found are mostly those it
+  // integrates, and their lines do not cross between the cores.
 #pragma omp parallel num_threads(nt) if (threaded_pairs)
   {
-    ThreadScratch& ts = scratch[static_cast<std::size_t>(omp_get_thread_num())];
-#pragma omp for schedule(dynamic, chunk)
-    for (std::int64_t k = 0; k < n; ++k) {
-      const std::size_t before = ts.out.size();
-      narrow_pair(static_cast<std::uint32_t>(k), ts);
-      patch_offsets[static_cast<std::size_t>(k) + 1] =
-          static_cast<std::uint32_t>(ts.out.size() - before);
+    const int t = omp_get_thread_num();
+    ThreadScratch& ts = scratch[static_cast<std::size_t>(t)];
+#pragma omp single
+    pair_shares.reset(static_cast<std::uint32_t>(n), omp_get_num_threads(), chunk);
+    std::uint32_t begin = 0, end = 0;
+    while (pair_shares.next(t, begin, end)) {
+      for (std::uint32_t k = begin; k < end; ++k) {
+        const std::size_t before = ts.out.size();
+        narrow_pair(k, ts);
+        patch_offsets[static_cast<std::size_t>(k) + 1] =
+            static_cast<std::uint32_t>(ts.out.size() - before);
+      }
     }
   }
   stats.triangle_pairs_tested = stats.triangle_pairs_culled = stats.cached_queries = 0;
@@ -1401,7 +1421,6 @@ void World::Impl::compute_forces() {
 
 StepStatus World::Impl::integrate() {
   const int nt = thread_count();
-  const auto nb = static_cast<std::int64_t>(states.size());
   const double step_dt = dt;
   const Vec3 g = settings.gravity;
   // Each free body is moved, its kinetic energy (for the blow-up test) and its term of the
@@ -1412,11 +1431,12 @@ StepStatus World::Impl::integrate() {
   body_kinetic.resize(states.size());
   body_energy.resize(states.size());
   const Aabb& d = settings.domain;
-#pragma omp parallel for schedule(static) \
-    num_threads(nt) if (static_cast <std::size_t>(nb) >= kParallelItems)
-  for (std::int64_t ii = 0; ii < nb; ++ii) {
-    const auto i = static_cast<std::size_t>(ii);
-    if (!active[i]) continue;
+  // The bodies that broad_phase() listed as moving (none has been removed since), in the same
+  // shares of the threads as their world meshes.
+  const auto nm = static_cast<std::int64_t>(moving.size());
+#pragma omp parallel for schedule(static) num_threads(nt) if (moving.size() >= kParallelItems)
+  for (std::int64_t kk = 0; kk < nm; ++kk) {
+    const std::size_t i = moving[static_cast<std::size_t>(kk)];
     if (motions[i] == Motion::kinematic) integrate_kinematic(states[i], step_dt);
     if (motions[i] != Motion::free) continue;
     BodyState& s = states[i];
