@@ -1322,8 +1322,9 @@ void World::Impl::compute_forces() {
   contact_force.resize(contacts.size());
   contact_bodies.resize(contacts.size());
   const double step_dt = dt;
-#pragma omp parallel for schedule(static, 64) \
-    num_threads(nt) if (threaded_pairs && n >= kParallelPairs)
+  // In one contiguous share per thread (not in round-robin chunks): the contacts are in pair
+  // order, so each thread mostly reads the contacts its narrow phase wrote (work_shares.hpp).
+#pragma omp parallel for schedule(static) num_threads(nt) if (threaded_pairs && n >= kParallelPairs)
   for (std::int64_t k = 0; k < n; ++k) {
     Contact& c = contacts[static_cast<std::size_t>(k)];
     const BodyState& sa = states[c.a];
