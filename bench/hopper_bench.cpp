@@ -3,8 +3,13 @@
 // state on each thread count, so every thread count does exactly the same work (the state hashes
 // printed must agree). Prints one line per thread count and appends it to a CSV file.
 //
-//   build/bench/hopper_bench [--from S] [--steps N] [--threads 1,2] [--csv FILE] [--label L]
-//                            [--state FILE] [--set KEY=VALUE ...] scenario.toml
+//   build/bench/hopper_bench [--from S] [--steps N] [--warmup N] [--threads 1,2] [--csv FILE]
+//                            [--label L] [--state FILE] [--set KEY=VALUE ...] scenario.toml
+//
+// --warmup N steps (default 0) are run untimed after the state is restored, on every thread
+// count: the first step after a restore sizes every buffer of the step (the contact lists, the
+// caches by candidate pair), and with 100 000 bodies its page faults took most of a 20-step
+// timing. The steps timed and the hash printed are those after the warm-up.
 //
 // --state FILE keeps the state at `from` between runs (written when missing, read otherwise:
 // for timing a change without simulating to `from` again; the world refuses a state of
@@ -90,6 +95,7 @@ World build(const std::string& file, const std::vector<std::string>& overrides, 
 int main(int argc, char** argv) {
   double from = 0.2;
   long steps = 1000;
+  long warmup = 0;
   std::vector<int> threads{1, 2};
   std::string csv, label, file, state_file;
   std::vector<std::string> overrides;
@@ -105,6 +111,10 @@ int main(int argc, char** argv) {
       const double v = number(a, next());
       if (v != std::floor(v) || v < 1 || v > 1e12) fail("--steps: a whole number >= 1 expected");
       steps = static_cast<long>(v);
+    } else if (a == "--warmup") {
+      const double v = number(a, next());
+      if (v != std::floor(v) || v < 0 || v > 1e9) fail("--warmup: a whole number >= 0 expected");
+      warmup = static_cast<long>(v);
     } else if (a == "--threads") {
       threads = parse_list(next());
     } else if (a == "--csv") {
@@ -182,6 +192,10 @@ int main(int argc, char** argv) {
     World w = build(file, overrides, nt);
     Result<void> r = w.restore_state(blob.data(), blob.size());
     if (!r) fail(r.error().message);
+    for (long i = 0; i < warmup; ++i) {
+      const StepStatus st = w.step();
+      if (!st.ok()) fail(fmt::format("warm-up step {}: {}", i, st.message));
+    }
     double patches = 0, pairs = 0, candidates = 0;
     const StepProfile before = w.total_profile();
     const auto t0 = std::chrono::steady_clock::now();

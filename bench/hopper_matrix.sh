@@ -4,7 +4,7 @@
 # in the funnel and through the outlet); the 30x30x12 hopper (10 800 granulates of 20 triangles)
 # from 0.1 s, when its lowest layer reaches the funnel, and from 0.3 s, when the funnel is full
 # and discharging (8944 left: the lattice is wider than the funnel's top); and the 41x41x60 one
-# (100 860 granulates) from its first step, for time per step and peak memory. Writes
+# (100 860 granulates) from its fourth step, for time per step and peak memory. Writes
 # bench/results/hopper.csv, and cores_probe's figures before and after it in hopper_cores.txt.
 #
 #   bash bench/hopper_matrix.sh [build dir (default build)] [csv (default bench/results/hopper.csv)]
@@ -46,7 +46,9 @@ if want 10.8k; then
     $(state g20_10k8_03) --set lattice.triangles=20 --set 'lattice.count=[30,30,12]' "$granulates"
 fi
 if want 100k; then
-  "$bench" --csv "$csv" --from 0 --steps 20 --label "100k granulates 20" \
+  # 3 untimed steps first: the first step sizes the step's buffers, whose page faults for
+  # 100 000 bodies would dominate 20 timed steps.
+  "$bench" --csv "$csv" --from 0 --warmup 3 --steps 20 --label "100k granulates 20" \
     --set lattice.triangles=20 --set 'lattice.count=[41,41,60]' "$granulates"
 fi
 [ -x "$probe" ] && "$probe" >> "$cores" && cat "$cores"
