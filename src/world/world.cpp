@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <numbers>
+#include <span>
 
 #include <fmt/core.h>
 #include <omp.h>
@@ -55,13 +56,20 @@ struct MeshShape {
   double bounding_radius = 0.0;  // max |vertex| in the principal frame
   bool convex = false;           // every vertex on or behind every face plane
   bool well_shaped = false;      // no sliver: see well_shaped()
+  // Where the principal mesh's vertices and triangles start in the world's principal pools
+  // (World::Impl::principal_vertex_pool, principal_triangle_pool); solids only.
+  std::size_t pool_vertex_begin = 0, pool_triangle_begin = 0;
 };
 
 // Per-body world geometry of a mesh body (recomputed each step for moving meshes).
+// A mesh body's world geometry: views of its slots in the world's pools (World::Impl::
+// world_vertex_pool and world_box_pool), which hold every body's in id order, so that the
+// per-body loops walk memory in order instead of two heap blocks per body (see push_body).
 struct MeshWorld {
-  std::vector<Vec3> vertices;
-  std::vector<Aabb> triangle_boxes;
+  std::span<Vec3> vertices;
+  std::span<Aabb> triangle_boxes;
   Aabb box = empty_aabb();
+  std::size_t vertex_begin = 0, box_begin = 0;  // the slots' offsets in the pools
 };
 
 struct PatchOut {
@@ -204,6 +212,14 @@ struct World::Impl {
   std::vector<BodyInertia> inertias;
   std::vector<Vec3> forces, torques;
   std::vector<MeshWorld> mesh_world;  // one per body (empty for spheres)
+  std::vector<Vec3> world_vertex_pool;
+  std::vector<Aabb> world_box_pool;
+  // The body-frame vertices and triangles of the free bodies' shapes (their principal meshes),
+  // copied shape after shape: what update_mesh_world() reads for every free body each step,
+  // contiguous instead of scattered over the shapes' own heap blocks. By shape: a shape used by
+  // many bodies is stored once.
+  std::vector<Vec3> principal_vertex_pool;
+  std::vector<std::array<std::uint32_t, 3>> principal_triangle_pool;
 
   // Broad phase over free bodies.
   std::vector<BodyId> particles;  // free bodies, removed ones too (see broad_phase), ascending id
@@ -282,15 +298,21 @@ struct World::Impl {
     return motions[id] == Motion::free ? s.principal_boxes : s.source_boxes;
   }
   void update_mesh_world(BodyId id) {
-    const TriangleMesh& m = body_mesh(id);
+    // A free body's mesh from the pools (the same values as body_mesh(id)'s), an obstacle's
+    // from its shape.
+    std::span<const Vec3> vertices = body_mesh(id).vertices;
+    std::span<const std::array<std::uint32_t, 3>> triangles = body_mesh(id).triangles;
+    if (motions[id] == Motion::free) {
+      const MeshShape& sh = shapes[body_shape[id]];
+      vertices = {principal_vertex_pool.data() + sh.pool_vertex_begin, vertices.size()};
+      triangles = {principal_triangle_pool.data() + sh.pool_triangle_begin, triangles.size()};
+    }
     MeshWorld& w = mesh_world[id];
     const Mat3 r = to_matrix(states[id].orientation);
     const Vec3 x = states[id].position;
-    w.vertices.resize(m.vertices.size());
-    for (std::size_t i = 0; i < m.vertices.size(); ++i) w.vertices[i] = r * m.vertices[i] + x;
-    w.triangle_boxes.resize(m.triangles.size());
-    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
-      const auto& tri = m.triangles[t];
+    for (std::size_t i = 0; i < vertices.size(); ++i) w.vertices[i] = r * vertices[i] + x;
+    for (std::size_t t = 0; t < triangles.size(); ++t) {
+      const auto& tri = triangles[t];
       w.triangle_boxes[t] =
           bounds(Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]});
     }
@@ -336,7 +358,32 @@ struct World::Impl {
     forces.push_back({});
     torques.push_back({});
     mesh_world.emplace_back();
+    if (kind == BodyKind::mesh) {
+      // The body's slots at the ends of the pools; when a pool moves, every body's views are
+      // pointed at it again (only while bodies are added).
+      const TriangleMesh& m = body_mesh(id);
+      MeshWorld& w = mesh_world.back();
+      w.vertex_begin = world_vertex_pool.size();
+      w.box_begin = world_box_pool.size();
+      const Vec3* vertices_before = world_vertex_pool.data();
+      const Aabb* boxes_before = world_box_pool.data();
+      world_vertex_pool.resize(world_vertex_pool.size() + m.vertices.size());
+      world_box_pool.resize(world_box_pool.size() + m.triangles.size());
+      const bool moved =
+          world_vertex_pool.data() != vertices_before || world_box_pool.data() != boxes_before;
+      point_mesh_world(moved ? 0 : id, id);
+    }
     return id;
+  }
+  // Points the world-geometry views of the mesh bodies first..last at their pool slots.
+  void point_mesh_world(BodyId first, BodyId last) {
+    for (BodyId j = first; j <= last; ++j) {
+      if (kinds[j] != BodyKind::mesh) continue;
+      const TriangleMesh& m = body_mesh(j);
+      MeshWorld& w = mesh_world[j];
+      w.vertices = {world_vertex_pool.data() + w.vertex_begin, m.vertices.size()};
+      w.triangle_boxes = {world_box_pool.data() + w.box_begin, m.triangles.size()};
+    }
   }
   void start();
   double compute_auto_dt() const;
@@ -459,6 +506,13 @@ Result<ShapeId> World::add_mesh_shape(const TriangleMesh& mesh, std::string_view
     s.principal_boxes = local_boxes(s.principal);
     s.convex = is_convex(mesh);
     s.well_shaped = s.well_shaped && well_shaped(s.principal);
+    s.pool_vertex_begin = impl_->principal_vertex_pool.size();
+    s.pool_triangle_begin = impl_->principal_triangle_pool.size();
+    impl_->principal_vertex_pool.insert(impl_->principal_vertex_pool.end(),
+                                        s.principal.vertices.begin(), s.principal.vertices.end());
+    impl_->principal_triangle_pool.insert(impl_->principal_triangle_pool.end(),
+                                          s.principal.triangles.begin(),
+                                          s.principal.triangles.end());
   }
   impl_->shapes.push_back(std::move(s));
   return static_cast<ShapeId>(impl_->shapes.size() - 1);
@@ -628,6 +682,13 @@ double World::Impl::mechanical_energy() {
 
 void World::Impl::start() {
   started = true;
+  // The pools grew by doubling while the bodies were added: what is not used goes back (up to a
+  // third of the world geometry's memory), and the views follow the moved pools.
+  world_vertex_pool.shrink_to_fit();
+  world_box_pool.shrink_to_fit();
+  principal_vertex_pool.shrink_to_fit();
+  principal_triangle_pool.shrink_to_fit();
+  if (!states.empty()) point_mesh_world(0, static_cast<BodyId>(states.size() - 1));
   dt = settings.dt > 0 ? settings.dt : compute_auto_dt();
   double r_min = inf;
   for (std::size_t i = 0; i < states.size(); ++i)
