@@ -61,10 +61,10 @@ struct MeshShape {
   std::size_t pool_vertex_begin = 0, pool_triangle_begin = 0;
 };
 
-// Per-body world geometry of a mesh body (recomputed each step for moving meshes).
-// A mesh body's world geometry: views of its slots in the world's pools (World::Impl::
-// world_vertex_pool and world_box_pool), which hold every body's in id order, so that the
-// per-body loops walk memory in order instead of two heap blocks per body (see push_body).
+// A mesh body's world geometry (recomputed each step for moving meshes): views of its slots in
+// the world's pools (World::Impl::world_vertex_pool and world_box_pool), which hold every body's
+// in id order, so that the per-body loops walk memory in order instead of two heap blocks per
+// body. The pools move only while bodies are added (push_body) and when start() trims them.
 struct MeshWorld {
   std::span<Vec3> vertices;
   std::span<Aabb> triangle_boxes;
@@ -360,7 +360,7 @@ struct World::Impl {
     mesh_world.emplace_back();
     if (kind == BodyKind::mesh) {
       // The body's slots at the ends of the pools; when a pool moves, every body's views are
-      // pointed at it again (only while bodies are added).
+      // pointed at it again (bodies are added before the first step only).
       const TriangleMesh& m = body_mesh(id);
       MeshWorld& w = mesh_world.back();
       w.vertex_begin = world_vertex_pool.size();
