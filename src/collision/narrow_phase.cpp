@@ -1048,8 +1048,18 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
         Element& e = s.elements[i];
         if (e.kind == ElementKind::separated || e.previous < 0 || e.previous == k) continue;
         const Triangle ta = mesh_a.triangle(e.ta), tb = mesh_b.triangle(e.tb);
+        // The rule of assign_remembered: along the patch's normal the element may be no deeper
+        // than its own depth or the patch's last by more than the slack. A deeper one belongs to
+        // another contact and keeps its own measure: a weightless pair at the end of one wall,
+        // attached to the contact with the other wall through a particle triangle touching both
+        // (a granulate wedged in the funnel's outlet corner, sliding past the walls' lower rim,
+        // was measured 23 mm deep along the other wall's normal and stopped a study run).
+        const double sep = directional_separation(ta, tb, np);
+        const double floor =
+            std::min({previous[static_cast<std::size_t>(k)].distance, e.distance, 0.0}) - slack;
+        if (!(sep >= floor)) continue;
         e.normal = np;
-        e.distance = directional_separation(ta, tb, np);
+        e.distance = sep;
         e.previous = k;
         weigh_element(e);
         changed = true;
