@@ -225,6 +225,12 @@ double directional_separation(const Triangle& a, const Triangle& b, const Vec3& 
 // floor's normal, one pressed into the wall the wall's) among those it may continue: its shadow
 // along it must meet the other triangle, and its depth along it must not exceed
 // max(previous depth, own depth) by more than `slack`.
+// The bound of that rule: a separation `sep` along a remembered normal continues its patch when
+// it is no deeper than the patch's last distance or the element's own by more than `slack`.
+bool within_memory_slack(double sep, double previous_distance, double own_distance, double slack) {
+  return sep >= std::min({previous_distance, own_distance, 0.0}) - slack;
+}
+
 bool assign_remembered(Element& e, const Triangle& ta, const Triangle& tb,
                        std::span<const PreviousPatch> previous, double slack) {
   int best = -1;
@@ -234,8 +240,9 @@ bool assign_remembered(Element& e, const Triangle& ta, const Triangle& tb,
     if (!(norm2(n) > 0.0)) continue;
     const double sep = directional_separation(ta, tb, n);
     if (!(sep < kInf)) continue;  // its shadow along n misses: no contact along n
-    const double floor = std::min({previous[k].distance, e.distance, 0.0}) - slack;
-    if (sep >= floor && (best < 0 || sep > best_sep)) best = static_cast<int>(k), best_sep = sep;
+    if (within_memory_slack(sep, previous[k].distance, e.distance, slack) &&
+        (best < 0 || sep > best_sep))
+      best = static_cast<int>(k), best_sep = sep;
   }
   if (best < 0) return false;
   e.normal = previous[static_cast<std::size_t>(best)].normal;
@@ -1055,9 +1062,9 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
         // (a granulate wedged in the funnel's outlet corner, sliding past the walls' lower rim,
         // was measured 23 mm deep along the other wall's normal and stopped a study run).
         const double sep = directional_separation(ta, tb, np);
-        const double floor =
-            std::min({previous[static_cast<std::size_t>(k)].distance, e.distance, 0.0}) - slack;
-        if (!(sep >= floor)) continue;
+        if (!within_memory_slack(sep, previous[static_cast<std::size_t>(k)].distance, e.distance,
+                                 slack))
+          continue;
         e.normal = np;
         e.distance = sep;
         e.previous = k;

@@ -903,10 +903,8 @@ bool World::Impl::reuse_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cur
   const Candidate c = candidates[k];
   auto turn = [&](BodyId id, const Quat& q0) {
     const Quat& q = states[id].orientation;
-    const double minus = std::sqrt((q.w - q0.w) * (q.w - q0.w) + (q.x - q0.x) * (q.x - q0.x) +
-                                   (q.y - q0.y) * (q.y - q0.y) + (q.z - q0.z) * (q.z - q0.z));
-    const double plus = std::sqrt((q.w + q0.w) * (q.w + q0.w) + (q.x + q0.x) * (q.x + q0.x) +
-                                  (q.y + q0.y) * (q.y + q0.y) + (q.z + q0.z) * (q.z + q0.z));
+    const double minus = norm(Quat{q.w - q0.w, q.x - q0.x, q.y - q0.y, q.z - q0.z});
+    const double plus = norm(Quat{q.w + q0.w, q.x + q0.x, q.y + q0.y, q.z + q0.z});
     return 2.0 * std::min(minus, plus) * radii[id];
   };
   const Vec3& pa = states[c.a].position;
