@@ -852,6 +852,53 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
   }
 }
 
+namespace {
+
+// The pairs of `keys` ((a << 32) | b) whose triangle boxes are within `limit` of each other (all
+// of them when the meshes have no boxes), in s.batch_keys in the order of `keys`, measured by the
+// batched exact kernel: s.batch_distance and s.batch_flags, and with `points` s.batch_points.
+void measure_batch(const MeshView& mesh_a, const MeshView& mesh_b,
+                   std::span<const std::uint64_t> keys, double limit, bool points,
+                   NarrowPhaseScratch& s) {
+  const bool boxes = have_boxes(mesh_a) && have_boxes(mesh_b);
+  s.batch_keys.clear();
+  for (const std::uint64_t key : keys) {
+    const auto a = static_cast<std::uint32_t>(key >> 32), b = static_cast<std::uint32_t>(key);
+    if (boxes && box_gap(mesh_a.triangle_boxes[a], mesh_b.triangle_boxes[b]) > limit) continue;
+    s.batch_keys.push_back(key);
+  }
+  const std::size_t batch = s.batch_keys.size();
+  s.batch_a.resize(batch);
+  s.batch_b.resize(batch);
+  for (std::size_t i = 0; i < batch; ++i) {
+    const std::uint64_t key = s.batch_keys[i];
+    s.batch_a.set(i, mesh_a.triangle(static_cast<std::uint32_t>(key >> 32)));
+    s.batch_b.set(i, mesh_b.triangle(static_cast<std::uint32_t>(key)));
+  }
+  s.batch_distance.resize(batch);
+  s.batch_flags.resize(batch);
+  if (points) s.batch_points.resize(6 * batch);
+  triangle_distances(s.batch_a, s.batch_b, batch, s.batch_distance.data(), s.batch_flags.data(),
+                     points ? s.batch_points.data() : nullptr);
+}
+
+}  // namespace
+
+void keep_pairs_within(const MeshView& mesh_a, const MeshView& mesh_b,
+                       std::vector<TrianglePair>& pairs, double limit, NarrowPhaseScratch& s) {
+  s.keys.clear();
+  for (const TrianglePair& c : pairs)
+    s.keys.push_back((static_cast<std::uint64_t>(c.a) << 32) | c.b);
+  measure_batch(mesh_a, mesh_b, s.keys, limit, false, s);
+  pairs.clear();
+  for (std::size_t i = 0; i < s.batch_keys.size(); ++i) {
+    // Intersecting pairs have distance 0; a NaN (coordinates that are not finite) keeps the pair.
+    if (s.batch_distance[i] >= limit) continue;
+    const std::uint64_t key = s.batch_keys[i];
+    pairs.push_back({static_cast<std::uint32_t>(key >> 32), static_cast<std::uint32_t>(key)});
+  }
+}
+
 void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
                std::span<const TrianglePair> candidates, const NarrowPhaseParams& params,
                std::span<const PreviousPatch> previous, NarrowPhaseScratch& scratch,
@@ -872,26 +919,8 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
   // pairs is signed_closest_points()'s, so dropping the pairs it puts out of range drops exactly
   // the ones the full query below would drop; intersecting pairs (signed distance <= 0) always go
   // on. The full query then runs on the few pairs in range only.
-  const bool boxes = have_boxes(mesh_a) && have_boxes(mesh_b);
-  s.batch_keys.clear();
-  for (const std::uint64_t key : s.keys) {
-    const auto a = static_cast<std::uint32_t>(key >> 32), b = static_cast<std::uint32_t>(key);
-    if (boxes && box_gap(mesh_a.triangle_boxes[a], mesh_b.triangle_boxes[b]) > range) continue;
-    s.batch_keys.push_back(key);
-  }
+  measure_batch(mesh_a, mesh_b, s.keys, range, true, s);
   const std::size_t batch = s.batch_keys.size();
-  s.batch_a.resize(batch);
-  s.batch_b.resize(batch);
-  for (std::size_t i = 0; i < batch; ++i) {
-    const std::uint64_t key = s.batch_keys[i];
-    s.batch_a.set(i, mesh_a.triangle(static_cast<std::uint32_t>(key >> 32)));
-    s.batch_b.set(i, mesh_b.triangle(static_cast<std::uint32_t>(key)));
-  }
-  s.batch_distance.resize(batch);
-  s.batch_flags.resize(batch);
-  s.batch_points.resize(6 * batch);
-  triangle_distances(s.batch_a, s.batch_b, batch, s.batch_distance.data(), s.batch_flags.data(),
-                     s.batch_points.data());
 
   s.elements.clear();
   for (std::size_t i = 0; i < batch; ++i) {

@@ -1189,6 +1189,10 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
         }
       }();
       if (caching) {
+        // Only the pairs within the range plus the slack by the exact kernel: the others cannot
+        // come within range while the list is reused, so the steps that reuse it skip them.
+        if (!ts.triangle_pairs.empty())
+          keep_pairs_within(view(c.a), view(c.b), ts.triangle_pairs, eps + slack, ts.narrow);
         cache.a = {states[c.a].position, states[c.a].orientation};
         cache.b = {states[c.b].position, states[c.b].orientation};
         keep_pairs(k, ts, cache, ts.triangle_pairs);

@@ -905,6 +905,21 @@ double oracle_distance(const Body& a, const Body& b) {
   return best;
 }
 
+// Moves `m` along the unit vector u until its oracle distance from b is `target` (bisection:
+// the distance grows with the offset); a negative target pushes it in by -target past touching.
+void place_at_gap(TriangleMesh& m, const Body& b, const Vec3& u, double target) {
+  double lo = 0.0, hi = 2.0;
+  for (int it = 0; it < 40; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    TriangleMesh moved = m;
+    translate(moved, u * mid);
+    const double dd = oracle_distance(Body(std::move(moved)), b);
+    (dd > std::max(target, 0.0) ? hi : lo) = mid;
+    if (target < 0 && dd == 0.0) lo = mid;
+  }
+  translate(m, u * (target < 0 ? hi + target : hi));
+}
+
 TEST(MeshMesh, MinimumDistanceMatchesBruteForce) {
   // Random granulate pairs (20 triangles, radius 0.5) at random poses, gaps from overlap to 1.5ε.
   // The smallest patch distance is the minimum of closest_points over ALL triangle pairs when
@@ -923,22 +938,8 @@ TEST(MeshMesh, MinimumDistanceMatchesBruteForce) {
     TriangleMesh ma = *make_granulate(ga), mb = *make_granulate(gb);
     transform(ma, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
     transform(mb, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
-    const Vec3 u = rng.unit_vector();
-    const double target = rng.uniform(-0.3 * eps, 1.5 * eps);
-    // Bisection for the offset s with oracle distance `target` (distance grows with s).
-    double lo = 0.0, hi = 2.0;
-    Body b(std::move(mb));
-    for (int it = 0; it < 40; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      TriangleMesh m = ma;
-      translate(m, u * mid);
-      const double dd = oracle_distance(Body(std::move(m)), b);
-      (dd > std::max(target, 0.0) ? hi : lo) = mid;
-      if (target < 0 && dd == 0.0) lo = mid;
-    }
-    // Overlap wanted: push in by -target past touching.
-    const double s = target < 0 ? hi + target : hi;
-    translate(ma, u * s);
+    const Body b(std::move(mb));
+    place_at_gap(ma, b, rng.unit_vector(), rng.uniform(-0.3 * eps, 1.5 * eps));
     const Body a(std::move(ma));
     const double oracle = oracle_distance(a, b);
     std::vector<PatchGeometry> p;
@@ -988,6 +989,64 @@ TEST(MeshMesh, MinimumDistanceMatchesBruteForce) {
   EXPECT_GT(in_range, 40);
   EXPECT_GT(out_of_range, 10);
   EXPECT_GT(overlapping, 10);
+}
+
+TEST(MeshMesh, KeepPairsWithinKeepsThePairsNearerThanTheLimitInOrder) {
+  // The pair cache's filter. Random granulate pairs (20 triangles, radius 0.5) at random poses
+  // and gaps from overlap to 3ε, every triangle pair as a candidate in a shuffled order: exactly
+  // the pairs that closest_points() (the oracle, all pairs) finds intersecting or nearer than the
+  // limit stay, in their order, and mesh_mesh() at a range below the limit gives the same bits
+  // on them as on all pairs. Exact comparisons: the kernel's distance is closest_points()'s bit
+  // for bit (triangle_batch_test), so no tolerance applies. Also without triangle boxes.
+  const double eps = 0.01, limit = 1.5 * eps;
+  Random rng(11);
+  NarrowPhaseScratch scratch;
+  std::size_t kept_total = 0, dropped_total = 0, intersecting_total = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    GranulateParams ga, gb;
+    ga.radius = gb.radius = 0.5;
+    ga.seed = 300 + static_cast<std::uint64_t>(trial);
+    gb.seed = 3000 + static_cast<std::uint64_t>(trial);
+    TriangleMesh ma = *make_granulate(ga), mb = *make_granulate(gb);
+    transform(ma, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
+    transform(mb, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
+    const Body b(std::move(mb));
+    place_at_gap(ma, b, rng.unit_vector(), rng.uniform(-0.3 * eps, 3.0 * eps));
+    const Body a(std::move(ma));
+    std::vector<TrianglePair> all;
+    for (std::uint32_t i = 0; i < a.mesh.triangle_count(); ++i)
+      for (std::uint32_t j = 0; j < b.mesh.triangle_count(); ++j) all.push_back({i, j});
+    for (std::size_t i = all.size() - 1; i > 0; --i)
+      std::swap(all[i], all[rng.next_u64() % (i + 1)]);
+    std::vector<TrianglePair> expected;
+    for (const TrianglePair& c : all) {
+      const ClosestPoints q = closest_points(a.mesh.triangle(c.a), b.mesh.triangle(c.b));
+      if (q.intersecting || q.distance < limit) expected.push_back(c);
+      intersecting_total += q.intersecting;
+    }
+    for (const bool boxes : {true, false}) {
+      MeshView va = a.view(), vb = b.view();
+      if (!boxes) va.triangle_boxes = vb.triangle_boxes = {};
+      std::vector<TrianglePair> kept = all;
+      keep_pairs_within(va, vb, kept, limit, scratch);
+      ASSERT_EQ(kept.size(), expected.size()) << trial;
+      for (std::size_t i = 0; i < kept.size(); ++i) {
+        EXPECT_EQ(kept[i].a, expected[i].a) << trial;
+        EXPECT_EQ(kept[i].b, expected[i].b) << trial;
+      }
+      std::vector<PatchGeometry> p, q;
+      mesh_mesh(va, vb, all, NarrowPhaseParams{eps, 0.5}, {}, scratch, p);
+      mesh_mesh(va, vb, kept, NarrowPhaseParams{eps, 0.5}, {}, scratch, q);
+      ASSERT_EQ(p.size(), q.size()) << trial;
+      for (std::size_t i = 0; i < p.size(); ++i) EXPECT_TRUE(same_bits(p[i], q[i])) << trial;
+    }
+    kept_total += expected.size();
+    dropped_total += all.size() - expected.size();
+  }
+  // The draws keep some pairs, drop most, and include intersecting ones.
+  EXPECT_GT(kept_total, 100u);
+  EXPECT_GT(dropped_total, 10 * kept_total);
+  EXPECT_GT(intersecting_total, 20u);
 }
 
 TEST(NarrowPhase, NoAllocationAfterWarmUp) {

@@ -121,13 +121,17 @@ TEST(Determinism, CrowdedSceneSameBitsEnergyAndRemovals) {
 // The separating-plane cull (GJK between convex meshes) only drops triangle pairs out of range:
 // with and without it, a crowd of granulates (10 and 20 triangles, random shapes, spins and
 // velocities, falling onto a floor box and into each other) evolves bit for bit the same, while
-// far fewer triangle pairs reach the exact kernel.
+// far fewer triangle pairs reach the exact kernel. The count is taken with the pair cache off:
+// with it, every list is cut to the pairs near range by the kernel when it is made
+// (keep_pairs_within), with or without the cull, and the steps that reuse it test only those.
+// The hashes are compared with the default settings (both culls on) too.
 TEST(Determinism, SeparatingPlanesChangeNoContact) {
-  auto scene = [](bool planes) {
+  auto scene = [](bool planes, bool cache) {
     WorldSettings s;
     s.threads = 1;
     s.dt = 2e-6;
     s.separating_planes = planes;
+    s.pair_cache = cache;
     s.domain = {{-0.1, -0.1, -0.05}, {0.1, 0.1, 0.3}};
     World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
     add_floor(w, 0.2);
@@ -149,16 +153,20 @@ TEST(Determinism, SeparatingPlanesChangeNoContact) {
         }
     return w;
   };
-  World with = scene(true), without = scene(false);
+  World defaults = scene(true, true), with = scene(true, false), without = scene(false, false);
   double tested_with = 0, tested_without = 0;
   std::size_t max_contacts = 0;
   for (int i = 0; i < 4000; ++i) {
+    ASSERT_TRUE(defaults.step().ok());
     ASSERT_TRUE(with.step().ok());
     ASSERT_TRUE(without.step().ok());
     tested_with += static_cast<double>(with.stats().triangle_pairs_tested);
     tested_without += static_cast<double>(without.stats().triangle_pairs_tested);
     max_contacts = std::max(max_contacts, with.contacts().size());
-    if (i % 100 == 99) ASSERT_EQ(with.state_hash(), without.state_hash()) << "after step " << i + 1;
+    if (i % 100 == 99) {
+      ASSERT_EQ(with.state_hash(), without.state_hash()) << "after step " << i + 1;
+      ASSERT_EQ(defaults.state_hash(), without.state_hash()) << "after step " << i + 1;
+    }
   }
   EXPECT_GT(max_contacts, 20u);  // contacts form and break throughout (27 at most here)
   // The cull is at work: most box-passing pairs of the crowd are out of range.
@@ -169,16 +177,18 @@ TEST(Determinism, SeparatingPlanesChangeNoContact) {
 // triangle pairs out of range: granulates thrown about in the SPEC §6 funnel, closed by a floor,
 // evolve bit for bit the same with and without the separating-plane culls, against the funnel of
 // 64 triangles (tested box by box) and against the same funnel cut into 256 (queried through its
-// tree). The funnel is not convex, so only the face planes cull its pairs.
+// tree). The funnel is not convex, so only the face planes cull its pairs. As above, the count
+// is taken with the pair cache off and the hashes are also compared with the default settings.
 TEST(Determinism, FacePlanesOfObstaclesChangeNoContact) {
   auto funnel = [](bool fine) {
     return test::subdivided(value(make_hopper(HopperParams{})), fine ? 1 : 0);
   };
-  auto scene = [&](bool planes, bool fine) {
+  auto scene = [&](bool planes, bool cache, bool fine) {
     WorldSettings s;
     s.threads = 1;
     s.dt = 2e-6;
     s.separating_planes = planes;
+    s.pair_cache = cache;
     World w = test::funnel_world(s, funnel(fine));
     EXPECT_EQ(w.shape_mesh(w.shape(0)).triangle_count(), fine ? 256u : 64u);
     Random rng(31);
@@ -190,17 +200,21 @@ TEST(Determinism, FacePlanesOfObstaclesChangeNoContact) {
   };
   for (const bool fine : {false, true}) {
     SCOPED_TRACE(fine ? "256-triangle funnel" : "64-triangle funnel");
-    World with = scene(true, fine), without = scene(false, fine);
+    World defaults = scene(true, true, fine), with = scene(true, false, fine),
+          without = scene(false, false, fine);
     double tested_with = 0, tested_without = 0;
     std::size_t wall_contacts = 0;
     for (int i = 0; i < 6000; ++i) {
+      ASSERT_TRUE(defaults.step().ok());
       ASSERT_TRUE(with.step().ok());
       ASSERT_TRUE(without.step().ok());
       tested_with += static_cast<double>(with.stats().triangle_pairs_tested);
       tested_without += static_cast<double>(without.stats().triangle_pairs_tested);
       for (const Contact& c : with.contacts()) wall_contacts += c.a == 0 || c.b == 0;
-      if (i % 100 == 99)
+      if (i % 100 == 99) {
         ASSERT_EQ(with.state_hash(), without.state_hash()) << "after step " << i + 1;
+        ASSERT_EQ(defaults.state_hash(), without.state_hash()) << "after step " << i + 1;
+      }
     }
     EXPECT_GT(wall_contacts, 1000u);  // granulates strike and slide on the walls (4620)
     // The cull is at work: most of the funnel's box-passing pairs are out of range (3–4 % of
