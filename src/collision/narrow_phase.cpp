@@ -941,7 +941,8 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
     else
       c = signed_closest_points(ta, tb);
     if (!(c.distance < range)) continue;
-    Element e;
+    // Built in place (an Element is ~440 bytes): taken back when memory puts it out of range.
+    Element& e = s.elements.emplace_back();
     e.ta = a;
     e.tb = b;
     e.distance = c.distance;
@@ -968,10 +969,12 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
       // patch's normal if they chose another. Deep elements with no usable memory vote for an
       // axis (fresh_overlap_normals).
       assign_remembered(e, ta, tb, previous, slack);
-      if (!(e.distance < range)) continue;
+      if (!(e.distance < range)) {
+        s.elements.pop_back();
+        continue;
+      }
     }
     clip_element(e, ta, tb, range);
-    s.elements.push_back(e);
   }
   if (s.elements.empty()) return;
 
