@@ -196,7 +196,7 @@ int main(int argc, char** argv) {
       const StepStatus st = w.step();
       if (!st.ok()) fail(fmt::format("warm-up step {}: {}", i, st.message));
     }
-    double patches = 0, pairs = 0, candidates = 0;
+    double patches = 0, pairs = 0, candidates = 0, cached = 0;
     const StepProfile before = w.total_profile();
     const auto t0 = std::chrono::steady_clock::now();
     for (long i = 0; i < steps; ++i) {
@@ -205,6 +205,7 @@ int main(int argc, char** argv) {
       patches += static_cast<double>(w.stats().patches);
       pairs += static_cast<double>(w.stats().triangle_pairs_tested);
       candidates += static_cast<double>(w.stats().candidate_pairs);
+      cached += static_cast<double>(w.stats().cached_pairs);
     }
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -217,9 +218,10 @@ int main(int argc, char** argv) {
     const double per = 1e3 / static_cast<double>(steps);
     std::printf(
         "%-28s   stages [ms/step]: broad %.3f  narrow %.3f  update %.3f  forces %.3f  "
-        "integrate %.3f  (candidate pairs %.0f)\n",
+        "integrate %.3f  (candidate pairs %.0f, mesh pairs from the pair cache %.0f)\n",
         "", prof.broad_phase * per, prof.narrow_phase * per, prof.contact_update * per,
-        prof.forces * per, prof.integration * per, candidates / static_cast<double>(steps));
+        prof.forces * per, prof.integration * per, candidates / static_cast<double>(steps),
+        cached / static_cast<double>(steps));
     std::fflush(stdout);
     if (out)
       std::fprintf(out, "%s,%zu,%d,%d,%g,%ld,%.6g,%.4f,%.6g,%.1f,%.1f,%s,%.1f,%.1f\n",
