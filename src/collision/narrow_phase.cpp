@@ -71,53 +71,56 @@ struct Polygon {
   int n = 0;
 };
 
-// Sutherland & Hodgman, "Reentrant polygon clipping", CACM 17(1), 1974: keeps the part of the
-// polygon with dot(m, x) <= offset, walking its edges once (fixed-size storage, no allocation).
-// A polygon wholly inside is kept as it is and one wholly outside emptied without walking it
-// (30 % and 15 % of the calls in a granulate hopper); the walk gives the same in both cases.
-void clip(Polygon& p, const Vec3& m, double offset) {
-  if (p.n == 0) return;
+// Sutherland & Hodgman, "Reentrant polygon clipping", CACM 17(1), 1974: the part of `in` with
+// dot(m, x) <= offset, walking its edges once (fixed-size storage, no allocation). A polygon
+// wholly inside is left as it is and one wholly outside emptied without walking it (30 % and 15 %
+// of the calls in a granulate hopper); the walk gives the same in both cases. Returns true when
+// the part was written to `out` (else it is `in`, which may have been emptied).
+bool clip(Polygon& in, Polygon& out, const Vec3& m, double offset) {
+  if (in.n == 0) return false;
   std::array<double, Polygon::kCapacity> d;
   int inside = 0;
-  for (int i = 0; i < p.n; ++i) {
-    d[i] = dot(m, p.v[i]) - offset;
+  for (int i = 0; i < in.n; ++i) {
+    d[i] = dot(m, in.v[i]) - offset;
     inside += d[i] <= 0.0 ? 1 : 0;
   }
-  if (inside == p.n) return;
+  if (inside == in.n) return false;
   if (inside == 0) {
-    p.n = 0;
-    return;
+    in.n = 0;
+    return false;
   }
-  std::array<Vec3, Polygon::kCapacity> out;
   int n = 0;
-  Vec3 s = p.v[p.n - 1];
-  double ds = d[p.n - 1];
-  for (int i = 0; i < p.n; ++i) {
-    const Vec3 e = p.v[i];
+  Vec3 s = in.v[in.n - 1];
+  double ds = d[in.n - 1];
+  for (int i = 0; i < in.n; ++i) {
+    const Vec3 e = in.v[i];
     const double de = d[i];
     if ((ds <= 0.0) != (de <= 0.0) && n < Polygon::kCapacity)
-      out[n++] = s + (e - s) * (ds / (ds - de));
-    if (de <= 0.0 && n < Polygon::kCapacity) out[n++] = e;
+      out.v[n++] = s + (e - s) * (ds / (ds - de));
+    if (de <= 0.0 && n < Polygon::kCapacity) out.v[n++] = e;
     s = e;
     ds = de;
   }
-  for (int i = 0; i < n; ++i) p.v[i] = out[i];
-  p.n = n;
+  out.n = n;
+  return true;
 }
 
 // The part of t over `base` (inside base's prism along its unit normal nb) and at most `range`
-// above base's plane. No lower bound: a part below the plane is overlap, which counts.
-Polygon clip_over(const Triangle& t, const Triangle& base, const Vec3& nb, double range) {
-  Polygon p;
+// above base's plane. No lower bound: a part below the plane is overlap, which counts. The clips
+// alternate between the two polygons of `buffers`; the result is one of them.
+const Polygon& clip_over(const Triangle& t, const Triangle& base, const Vec3& nb, double range,
+                         Polygon (&buffers)[2]) {
+  int cur = 0;
+  Polygon& p = buffers[0];
   p.v[0] = t.a, p.v[1] = t.b, p.v[2] = t.c;
   p.n = 3;
   const Vec3 c[3] = {base.a, base.b, base.c};
-  for (int i = 0; i < 3 && p.n > 0; ++i) {
+  for (int i = 0; i < 3 && buffers[cur].n > 0; ++i) {
     const Vec3 m = cross(c[(i + 1) % 3] - c[i], nb);  // outward side normal (base is CCW about nb)
-    clip(p, m, dot(m, c[i]));
+    if (clip(buffers[cur], buffers[1 - cur], m, dot(m, c[i]))) cur = 1 - cur;
   }
-  clip(p, nb, dot(nb, base.a) + range);
-  return p;
+  if (clip(buffers[cur], buffers[1 - cur], nb, dot(nb, base.a) + range)) cur = 1 - cur;
+  return buffers[cur];
 }
 
 // Area of a planar polygon counter-clockwise about the unit normal n, and area × centroid, by a
@@ -257,8 +260,9 @@ bool assign_remembered(Element& e, const Triangle& ta, const Triangle& tb,
 // normal. The region (for grouping) is the box of both polygons and the closest points: the
 // polygons of neighbouring pairs tile the band of width ε where the bodies meet.
 void clip_element(Element& e, const Triangle& ta, const Triangle& tb, double range) {
-  const Polygon pa = clip_over(ta, tb, e.face_b, range);
-  const Polygon pb = clip_over(tb, ta, e.face_a, range);
+  Polygon buffers_a[2], buffers_b[2];
+  const Polygon& pa = clip_over(ta, tb, e.face_b, range, buffers_a);
+  const Polygon& pb = clip_over(tb, ta, e.face_a, range, buffers_b);
   Aabb region{cwise_min(e.on_a, e.on_b), cwise_max(e.on_a, e.on_b)};
   for (int i = 0; i < pa.n; ++i)
     region.min = cwise_min(region.min, pa.v[i]), region.max = cwise_max(region.max, pa.v[i]);
