@@ -889,17 +889,20 @@ void measure_batch(const MeshView& mesh_a, const MeshView& mesh_b,
 }  // namespace
 
 void keep_pairs_within(const MeshView& mesh_a, const MeshView& mesh_b,
-                       std::vector<TrianglePair>& pairs, double limit, NarrowPhaseScratch& s) {
+                       std::vector<TrianglePair>& pairs, double limit, NarrowPhaseScratch& s,
+                       std::vector<double>& distances) {
   s.keys.clear();
   for (const TrianglePair& c : pairs)
     s.keys.push_back((static_cast<std::uint64_t>(c.a) << 32) | c.b);
   measure_batch(mesh_a, mesh_b, s.keys, limit, false, s);
   pairs.clear();
+  distances.clear();
   for (std::size_t i = 0; i < s.batch_keys.size(); ++i) {
     // Intersecting pairs have distance 0; a NaN (coordinates that are not finite) keeps the pair.
     if (s.batch_distance[i] >= limit) continue;
     const std::uint64_t key = s.batch_keys[i];
     pairs.push_back({static_cast<std::uint32_t>(key >> 32), static_cast<std::uint32_t>(key)});
+    distances.push_back(s.batch_distance[i]);
   }
 }
 

@@ -81,8 +81,12 @@ struct ThreadScratch {
   NarrowPhaseScratch narrow;
   std::vector<std::uint32_t> triangles;
   std::vector<TrianglePair> triangle_pairs;
-  // The pair cache's lists written by this thread in this step and in the last (PairCache).
+  // The pair cache's lists written by this thread in this step and in the last (PairCache), and
+  // each kept pair's kernel distance when its list was made.
   std::vector<TrianglePair> pair_pool, previous_pair_pool;
+  std::vector<double> distance_pool, previous_distance_pool;
+  std::vector<double> pair_distances;    // keep_pairs_within's distances of triangle_pairs
+  std::vector<TrianglePair> near_pairs;  // the kept pairs that can be in range this step
   // Mesh–mesh candidate search: the scanned triangles that reach the other body's box (id, grown
   // world box, that box in the other body's frame) and the other body's triangles they may reach.
   std::vector<std::uint32_t> scan_hits, tree_hits;
@@ -424,8 +428,8 @@ struct World::Impl {
   struct PairCache {
     Pose a, b;
     // The list: pairs [begin, begin + count) of thread `pool`'s pair_pool (previous_pair_pool
-    // once the step is over): flat per-thread lists, so that a step allocates nothing once they
-    // have grown.
+    // once the step is over), their distances at poses a and b at the same place of its
+    // distance_pool: flat per-thread lists, so that a step allocates nothing once they have grown.
     std::uint32_t pool = 0, begin = 0, count = 0;
   };
   std::vector<PairCache> pair_cache, previous_pair_cache;
@@ -433,11 +437,14 @@ struct World::Impl {
   // a byte, not a 120-byte entry).
   std::vector<std::uint8_t> pair_cached, previous_pair_cached;
   double pair_slack = 0.0;
-  bool reuse_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cur);
+  bool reuse_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cur, double& moved);
   void keep_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cache,
-                  std::span<const TrianglePair> pairs);
+                  std::span<const TrianglePair> pairs, std::span<const double> distances);
   static std::span<const TrianglePair> kept_pairs(const ThreadScratch& ts, const PairCache& c) {
     return {ts.pair_pool.data() + c.begin, c.count};
+  }
+  static std::span<const double> kept_distances(const ThreadScratch& ts, const PairCache& c) {
+    return {ts.distance_pool.data() + c.begin, c.count};
   }
   // By candidate: its patches in previous_contacts, and its index among the last step's
   // candidates (kNoCandidate for a new pair).
@@ -896,7 +903,9 @@ const std::vector<std::uint32_t>& World::Impl::cached_triangles(std::uint32_t k,
 // two bodies with each other, so a common motion (a lattice falling as one) changes nothing. The
 // pair's list is reused while the bound stays below the slack, less 1e-6 of it and 1e-9 of the
 // coordinates' size for the round-off of the bound and of the world vertices.
-bool World::Impl::reuse_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cur) {
+// `moved` gets the bound plus its round-off pad: no kept pair is nearer now than its distance
+// when the list was made less that.
+bool World::Impl::reuse_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cur, double& moved) {
   const std::uint32_t pk = previous_candidate[k];
   if (pk == kNoCandidate || !previous_pair_cached[pk]) return false;
   const PairCache& prev = previous_pair_cache[pk];
@@ -912,22 +921,27 @@ bool World::Impl::reuse_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cur
   const double size = std::max({max_abs(pa), max_abs(pb), radii[c.a], radii[c.b]});
   const double motion = norm((pa - pb) - (prev.a.position - prev.b.position)) +
                         turn(c.a, prev.a.orientation) + turn(c.b, prev.b.orientation);
-  if (!(motion <= pair_slack - 1e-6 * pair_slack - 1e-9 * size)) return false;
+  const double pad = 1e-6 * pair_slack + 1e-9 * size;
+  if (!(motion <= pair_slack - pad)) return false;
+  moved = motion + pad;
   cur.a = prev.a;
   cur.b = prev.b;
+  const ThreadScratch& from = scratch[prev.pool];
   keep_pairs(k, ts, cur,
-             std::span<const TrianglePair>(
-                 scratch[prev.pool].previous_pair_pool.data() + prev.begin, prev.count));
+             std::span<const TrianglePair>(from.previous_pair_pool.data() + prev.begin, prev.count),
+             std::span<const double>(from.previous_distance_pool.data() + prev.begin, prev.count));
   return true;
 }
 
 // Candidate k's list becomes `pairs`, appended to this thread's pool.
 void World::Impl::keep_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cache,
-                             std::span<const TrianglePair> pairs) {
+                             std::span<const TrianglePair> pairs,
+                             std::span<const double> distances) {
   cache.pool = static_cast<std::uint32_t>(&ts - scratch.data());
   cache.begin = static_cast<std::uint32_t>(ts.pair_pool.size());
   cache.count = static_cast<std::uint32_t>(pairs.size());
   ts.pair_pool.insert(ts.pair_pool.end(), pairs.begin(), pairs.end());
+  ts.distance_pool.insert(ts.distance_pool.end(), distances.begin(), distances.end());
   pair_cached[k] = 1;
 }
 
@@ -1030,7 +1044,8 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     // with every threshold raised by it (when the cache is on) and kept.
     PairCache& cache = pair_cache[k];
     const bool caching = settings.pair_cache;
-    if (caching && reuse_pairs(k, ts, cache)) {
+    double moved = 0.0;  // how much nearer a kept pair can be than when its list was made
+    if (caching && reuse_pairs(k, ts, cache, moved)) {
       plane_normals[k] = previous_plane_normals[previous_candidate[k]];
       ++ts.cached_pairs;
     } else {
@@ -1191,14 +1206,26 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
       if (caching) {
         // Only the pairs within the range plus the slack by the exact kernel: the others cannot
         // come within range while the list is reused, so the steps that reuse it skip them.
+        ts.pair_distances.clear();
         if (!ts.triangle_pairs.empty())
-          keep_pairs_within(view(c.a), view(c.b), ts.triangle_pairs, eps + slack, ts.narrow);
+          keep_pairs_within(view(c.a), view(c.b), ts.triangle_pairs, eps + slack, ts.narrow,
+                            ts.pair_distances);
         cache.a = {states[c.a].position, states[c.a].orientation};
         cache.b = {states[c.b].position, states[c.b].orientation};
-        keep_pairs(k, ts, cache, ts.triangle_pairs);
+        keep_pairs(k, ts, cache, ts.triangle_pairs, ts.pair_distances);
       }
     }
-    const std::span<const TrianglePair> pairs = caching ? kept_pairs(ts, cache) : ts.triangle_pairs;
+    std::span<const TrianglePair> pairs = ts.triangle_pairs;
+    if (caching) {
+      // Of the kept pairs, those that can be in range now: a pair that was farther than the range
+      // by more than the bodies have moved since is out of range, and mesh_mesh() would drop it.
+      const std::span<const TrianglePair> kept = kept_pairs(ts, cache);
+      const std::span<const double> distance = kept_distances(ts, cache);
+      ts.near_pairs.clear();
+      for (std::size_t i = 0; i < kept.size(); ++i)
+        if (!(distance[i] - moved >= eps)) ts.near_pairs.push_back(kept[i]);
+      pairs = ts.near_pairs;
+    }
     ts.tested += pairs.size();
     ts.culled += all_pairs - pairs.size();
     if (!pairs.empty())
@@ -1219,6 +1246,8 @@ void World::Impl::narrow_phase() {
     ts.tested = ts.culled = ts.cached = ts.cached_pairs = 0;
     std::swap(ts.pair_pool, ts.previous_pair_pool);
     ts.pair_pool.clear();
+    std::swap(ts.distance_pool, ts.previous_distance_pool);
+    ts.distance_pool.clear();
   }
   const auto n = static_cast<std::int64_t>(candidates.size());
   std::swap(plane_keys, previous_plane_keys);

@@ -1019,20 +1019,27 @@ TEST(MeshMesh, KeepPairsWithinKeepsThePairsNearerThanTheLimitInOrder) {
     for (std::size_t i = all.size() - 1; i > 0; --i)
       std::swap(all[i], all[rng.next_u64() % (i + 1)]);
     std::vector<TrianglePair> expected;
+    std::vector<double> expected_distance;
     for (const TrianglePair& c : all) {
       const ClosestPoints q = closest_points(a.mesh.triangle(c.a), b.mesh.triangle(c.b));
-      if (q.intersecting || q.distance < limit) expected.push_back(c);
+      if (q.intersecting || q.distance < limit) {
+        expected.push_back(c);
+        expected_distance.push_back(q.distance);
+      }
       intersecting_total += q.intersecting;
     }
     for (const bool boxes : {true, false}) {
       MeshView va = a.view(), vb = b.view();
       if (!boxes) va.triangle_boxes = vb.triangle_boxes = {};
       std::vector<TrianglePair> kept = all;
-      keep_pairs_within(va, vb, kept, limit, scratch);
+      std::vector<double> distances;
+      keep_pairs_within(va, vb, kept, limit, scratch, distances);
       ASSERT_EQ(kept.size(), expected.size()) << trial;
+      ASSERT_EQ(distances.size(), expected.size()) << trial;
       for (std::size_t i = 0; i < kept.size(); ++i) {
         EXPECT_EQ(kept[i].a, expected[i].a) << trial;
         EXPECT_EQ(kept[i].b, expected[i].b) << trial;
+        EXPECT_EQ(distances[i], expected_distance[i]) << trial;
       }
       std::vector<PatchGeometry> p, q;
       mesh_mesh(va, vb, all, NarrowPhaseParams{eps, 0.5}, {}, scratch, p);

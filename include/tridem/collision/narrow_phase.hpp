@@ -238,11 +238,13 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
 
 // Two meshes: removes from `pairs` (keeping their order) the pairs that the exact kernel puts at
 // `limit` or farther apart without intersecting; every pair that mesh_mesh() with a range below
-// the limit would measure in range stays. The pair cache keeps its lists with this at the range
-// plus its slack: a pair farther apart stays out of range while the bodies move by less than the
-// slack (the distance of two triangles changes by no more than their points move).
+// the limit would measure in range stays. `distances` gets the kept pairs' kernel distances (0
+// for intersecting ones), in the same order. The pair cache keeps its lists with this at the
+// range plus its slack: a pair farther apart stays out of range while the bodies move by less
+// than the slack (the distance of two triangles changes by no more than their points move).
 void keep_pairs_within(const MeshView& mesh_a, const MeshView& mesh_b,
-                       std::vector<TrianglePair>& pairs, double limit, NarrowPhaseScratch& scratch);
+                       std::vector<TrianglePair>& pairs, double limit, NarrowPhaseScratch& scratch,
+                       std::vector<double>& distances);
 
 // The draft's signatures: params = {range, length_scale = 0} (no distance limit on matching, no
 // depth limit on continuing a remembered normal).
