@@ -123,7 +123,7 @@ struct StepStatus {
 struct StepStats {
   std::size_t candidate_pairs = 0;        // body pairs from the broad phase
   bool neighbour_list_rebuilt = false;    // the broad phase rebuilt its Verlet list this step
-  std::size_t triangle_pairs_tested = 0;  // pairs handed to the exact work (the kept lists)
+  std::size_t triangle_pairs_tested = 0;  // pairs handed to mesh_mesh (cut lists)
   std::size_t triangle_pairs_culled = 0;  // candidate triangle pairs pruned by boxes before it
   std::size_t patches = 0;
   std::size_t cached_queries = 0;  // sphere–fixed-mesh pairs answered from the triangle cache
