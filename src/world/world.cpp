@@ -409,9 +409,13 @@ struct World::Impl {
   // Candidate triangles of a sphere near a fixed mesh, kept between steps (by candidate, keys in
   // plane_keys): the tree's hits for the sphere's query box grown by cache_slack, reused while
   // the centre has moved less than half the slack in every coordinate.
+  struct Pose {
+    Vec3 position{};
+    Quat orientation{};
+  };
   struct TriangleCache {
     Vec3 centre{};
-    BodyState mesh_pose{};  // the mesh's pose when cached (set_state may move a fixed body)
+    Pose mesh_pose{};  // the mesh's pose when cached (set_state may move a fixed body)
     bool valid = false;
     std::vector<std::uint32_t> triangles;
   };
@@ -421,10 +425,6 @@ struct World::Impl {
   // they hold every pair that can come within range while the two bodies' points have moved
   // relative to each other by less than the slack since (reuse_pairs). An empty list is kept
   // too: a pair out of range by more than the slack.
-  struct Pose {
-    Vec3 position{};
-    Quat orientation{};
-  };
   struct PairCache {
     Pose a, b;
     // The list: pairs [begin, begin + count) of thread `pool`'s pair_pool (previous_pair_pool
@@ -891,7 +891,7 @@ const std::vector<std::uint32_t>& World::Impl::cached_triangles(std::uint32_t k,
   const Aabb wide = grown(sphere_bounds(centre, radius), box_margin + cache_slack);
   body_bvh(mesh).query(transformed(wide, rt, tt), cur.triangles);
   cur.centre = centre;
-  cur.mesh_pose = states[mesh];
+  cur.mesh_pose = {states[mesh].position, states[mesh].orientation};
   cur.valid = true;
   return cur.triangles;
 }
