@@ -920,6 +920,25 @@ void place_at_gap(TriangleMesh& m, const Body& b, const Vec3& u, double target) 
   translate(m, u * (target < 0 ? hi + target : hi));
 }
 
+// Two random granulates (20 triangles, radius 0.5, the given seeds) at random orientations, a
+// moved along a random direction to an oracle distance drawn from [low, high) from b.
+struct BodyPair {
+  Body a, b;
+};
+BodyPair random_granulate_pair(Random& rng, std::uint64_t seed_a, std::uint64_t seed_b, double low,
+                               double high) {
+  GranulateParams ga, gb;
+  ga.radius = gb.radius = 0.5;
+  ga.seed = seed_a;
+  gb.seed = seed_b;
+  TriangleMesh ma = *make_granulate(ga), mb = *make_granulate(gb);
+  transform(ma, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
+  transform(mb, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
+  Body b(std::move(mb));
+  place_at_gap(ma, b, rng.unit_vector(), rng.uniform(low, high));
+  return {Body(std::move(ma)), std::move(b)};
+}
+
 TEST(MeshMesh, MinimumDistanceMatchesBruteForce) {
   // Random granulate pairs (20 triangles, radius 0.5) at random poses, gaps from overlap to 1.5ε.
   // The smallest patch distance is the minimum of closest_points over ALL triangle pairs when
@@ -931,16 +950,9 @@ TEST(MeshMesh, MinimumDistanceMatchesBruteForce) {
   int in_range = 0, out_of_range = 0, overlapping = 0;
   NarrowPhaseScratch scratch;
   for (int trial = 0; trial < 150; ++trial) {
-    GranulateParams ga, gb;
-    ga.radius = gb.radius = 0.5;
-    ga.seed = 100 + static_cast<std::uint64_t>(trial);
-    gb.seed = 1000 + static_cast<std::uint64_t>(trial);
-    TriangleMesh ma = *make_granulate(ga), mb = *make_granulate(gb);
-    transform(ma, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
-    transform(mb, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
-    const Body b(std::move(mb));
-    place_at_gap(ma, b, rng.unit_vector(), rng.uniform(-0.3 * eps, 1.5 * eps));
-    const Body a(std::move(ma));
+    const auto [a, b] =
+        random_granulate_pair(rng, 100 + static_cast<std::uint64_t>(trial),
+                              1000 + static_cast<std::uint64_t>(trial), -0.3 * eps, 1.5 * eps);
     const double oracle = oracle_distance(a, b);
     std::vector<PatchGeometry> p;
     const auto filtered = box_pairs(a, b, eps);
@@ -1003,16 +1015,9 @@ TEST(MeshMesh, KeepPairsWithinKeepsThePairsNearerThanTheLimitInOrder) {
   NarrowPhaseScratch scratch;
   std::size_t kept_total = 0, dropped_total = 0, intersecting_total = 0;
   for (int trial = 0; trial < 60; ++trial) {
-    GranulateParams ga, gb;
-    ga.radius = gb.radius = 0.5;
-    ga.seed = 300 + static_cast<std::uint64_t>(trial);
-    gb.seed = 3000 + static_cast<std::uint64_t>(trial);
-    TriangleMesh ma = *make_granulate(ga), mb = *make_granulate(gb);
-    transform(ma, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
-    transform(mb, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
-    const Body b(std::move(mb));
-    place_at_gap(ma, b, rng.unit_vector(), rng.uniform(-0.3 * eps, 3.0 * eps));
-    const Body a(std::move(ma));
+    const auto [a, b] =
+        random_granulate_pair(rng, 300 + static_cast<std::uint64_t>(trial),
+                              3000 + static_cast<std::uint64_t>(trial), -0.3 * eps, 3.0 * eps);
     std::vector<TrianglePair> all;
     for (std::uint32_t i = 0; i < a.mesh.triangle_count(); ++i)
       for (std::uint32_t j = 0; j < b.mesh.triangle_count(); ++j) all.push_back({i, j});
