@@ -898,8 +898,9 @@ void keep_pairs_within(const MeshView& mesh_a, const MeshView& mesh_b,
   pairs.clear();
   distances.clear();
   for (std::size_t i = 0; i < s.batch_keys.size(); ++i) {
-    // Intersecting pairs have distance 0; a NaN (coordinates that are not finite) keeps the pair.
-    if (s.batch_distance[i] >= limit) continue;
+    // Intersecting pairs (distance 0) stay whatever the limit, 0 too; a NaN (coordinates that
+    // are not finite) keeps the pair.
+    if (!(s.batch_flags[i] & kPairIntersecting) && s.batch_distance[i] >= limit) continue;
     const std::uint64_t key = s.batch_keys[i];
     pairs.push_back({static_cast<std::uint32_t>(key >> 32), static_cast<std::uint32_t>(key)});
     distances.push_back(s.batch_distance[i]);

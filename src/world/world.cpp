@@ -1218,12 +1218,17 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     std::span<const TrianglePair> pairs = ts.triangle_pairs;
     if (caching) {
       // Of the kept pairs, those that can be in range now: a pair that was farther than the range
-      // by more than the bodies have moved since is out of range, and mesh_mesh() would drop it.
+      // by more than the bodies have moved since is out of range and apart (its distance is at
+      // least that bound, and positive), and mesh_mesh() would drop it. The bound must be
+      // positive too: with ε = 0 an intersecting pair (distance 0) is not below the range, but
+      // mesh_mesh() keeps it.
       const std::span<const TrianglePair> kept = kept_pairs(ts, cache);
       const std::span<const double> distance = kept_distances(ts, cache);
       ts.near_pairs.clear();
-      for (std::size_t i = 0; i < kept.size(); ++i)
-        if (!(distance[i] - moved >= eps)) ts.near_pairs.push_back(kept[i]);
+      for (std::size_t i = 0; i < kept.size(); ++i) {
+        const double least = distance[i] - moved;
+        if (!(least >= eps && least > 0.0)) ts.near_pairs.push_back(kept[i]);
+      }
       pairs = ts.near_pairs;
     }
     ts.tested += pairs.size();

@@ -1009,7 +1009,8 @@ TEST(MeshMesh, KeepPairsWithinKeepsThePairsNearerThanTheLimitInOrder) {
   // the pairs that closest_points() (the oracle, all pairs) finds intersecting or nearer than the
   // limit stay, in their order, and mesh_mesh() at a range below the limit gives the same bits
   // on them as on all pairs. Exact comparisons: the kernel's distance is closest_points()'s bit
-  // for bit (triangle_batch_test), so no tolerance applies. Also without triangle boxes.
+  // for bit (triangle_batch_test), so no tolerance applies. Also without triangle boxes, and at
+  // a limit of 0, which keeps exactly the intersecting pairs.
   const double eps = 0.01, limit = 1.5 * eps;
   Random rng(11);
   NarrowPhaseScratch scratch;
@@ -1051,6 +1052,18 @@ TEST(MeshMesh, KeepPairsWithinKeepsThePairsNearerThanTheLimitInOrder) {
       mesh_mesh(va, vb, kept, NarrowPhaseParams{eps, 0.5}, {}, scratch, q);
       ASSERT_EQ(p.size(), q.size()) << trial;
       for (std::size_t i = 0; i < p.size(); ++i) EXPECT_TRUE(same_bits(p[i], q[i])) << trial;
+    }
+    std::vector<TrianglePair> touching = all, expected_touching;
+    for (const TrianglePair& c : all)
+      if (closest_points(a.mesh.triangle(c.a), b.mesh.triangle(c.b)).intersecting)
+        expected_touching.push_back(c);
+    std::vector<double> zeros;
+    keep_pairs_within(a.view(), b.view(), touching, 0.0, scratch, zeros);
+    ASSERT_EQ(touching.size(), expected_touching.size()) << trial;
+    for (std::size_t i = 0; i < touching.size(); ++i) {
+      EXPECT_EQ(touching[i].a, expected_touching[i].a) << trial;
+      EXPECT_EQ(touching[i].b, expected_touching[i].b) << trial;
+      EXPECT_EQ(zeros[i], 0.0) << trial;
     }
     kept_total += expected.size();
     dropped_total += all.size() - expected.size();

@@ -230,11 +230,12 @@ TEST(Determinism, FacePlanesOfObstaclesChangeNoContact) {
 // the funnel is moved and turned by hand (a fixed body the cache must see move), and the pile
 // is left to settle, when most pairs are answered from the cache.
 TEST(Determinism, PairCacheChangesNoContact) {
-  auto scene = [&](bool cache) {
+  auto scene = [&](bool cache, double range) {
     WorldSettings s;
     s.threads = 1;
     s.dt = 1e-5;
     s.pair_cache = cache;
+    s.contact_range = range;
     World w = test::funnel_world(s, test::subdivided(value(make_hopper(HopperParams{})), 1));
     Random rng(47);
     test::add_funnel_lattice(w, rng, 4, 1.0, 40.0, [](int ix, int iy, int iz) {
@@ -242,32 +243,46 @@ TEST(Determinism, PairCacheChangesNoContact) {
     });
     return w;
   };
-  World with = scene(true), without = scene(false);
-  std::size_t cached = 0, mesh_contacts = 0;
-  constexpr int kSteps = 25000;  // 0.25 s: the pile falls, forms and settles
-  for (int i = 0; i < kSteps; ++i) {
-    ASSERT_TRUE(with.step().ok());
-    ASSERT_TRUE(without.step().ok());
-    if (i >= 20000) cached += with.stats().cached_pairs;
-    EXPECT_EQ(without.stats().cached_pairs, 0u);
-    for (const Contact& c : with.contacts()) mesh_contacts += c.a != 0 && c.b != 0;
-    if (i % 100 == 99) ASSERT_EQ(with.state_hash(), without.state_hash()) << "after step " << i + 1;
-    if (i == 15000)  // the obstacles moved by hand: the cache must see fixed bodies move
-      for (World* w : {&with, &without}) {
-        BodyState floor = w->state(1);  // raised into the pile by 0.3 of the range
-        floor.position.z += 3e-4;
-        w->set_state(1, floor);
-        BodyState funnel = w->state(0);  // slid by 0.2 of the range and turned by 1e-4 rad
-        funnel.position.x += 2e-4;
-        funnel.orientation =
-            normalized(Quat::from_axis_angle({0, 0, 1}, 1e-4) * funnel.orientation);
-        w->set_state(0, funnel);
-      }
+  // The default range, 25 000 steps (0.25 s: the pile falls, forms and settles; the obstacles
+  // are moved by hand at step 15 000), and ε = 0, contact on overlap only, for 15 000 steps: the
+  // kept pairs that intersect have distance 0, which is not below that range, and must still be
+  // handed on (a cut of the lists that dropped them changed the peers' polyhedra hopper).
+  struct Case {
+    double range;
+    int steps;
+    std::size_t mesh_contacts, cached;  // at least, in all and over the last 5000 steps
+  };
+  for (const Case& k : {Case{WorldSettings{}.contact_range, 25000, 60000, 150000},
+                        Case{0.0, 15000, 20000, 100000}}) {
+    SCOPED_TRACE(k.range);
+    World with = scene(true, k.range), without = scene(false, k.range);
+    std::size_t cached = 0, mesh_contacts = 0;
+    for (int i = 0; i < k.steps; ++i) {
+      ASSERT_TRUE(with.step().ok());
+      ASSERT_TRUE(without.step().ok());
+      if (i >= k.steps - 5000) cached += with.stats().cached_pairs;
+      EXPECT_EQ(without.stats().cached_pairs, 0u);
+      for (const Contact& c : with.contacts()) mesh_contacts += c.a != 0 && c.b != 0;
+      if (i % 100 == 99)
+        ASSERT_EQ(with.state_hash(), without.state_hash()) << "after step " << i + 1;
+      if (i == 15000)  // the obstacles moved by hand: the cache must see fixed bodies move
+        for (World* w : {&with, &without}) {
+          BodyState floor = w->state(1);  // raised into the pile by 0.3 of the range
+          floor.position.z += 3e-4;
+          w->set_state(1, floor);
+          BodyState funnel = w->state(0);  // slid by 0.2 of the range and turned by 1e-4 rad
+          funnel.position.x += 2e-4;
+          funnel.orientation =
+              normalized(Quat::from_axis_angle({0, 0, 1}, 1e-4) * funnel.orientation);
+          w->set_state(0, funnel);
+        }
+    }
+    // The granulates touch each other and the floor (85 000 such contacts in all with the
+    // default range, 30 000 at ε = 0), and in the last 5000 steps ~30–50 mesh pairs per step come
+    // from the cache (243 000 and 158 000).
+    EXPECT_GT(mesh_contacts, k.mesh_contacts);
+    EXPECT_GT(cached, k.cached);
   }
-  // The granulates touch each other and the floor (85 000 such contacts in all), and in the
-  // last 5000 steps ~50 mesh pairs per step come from the cache (241 000).
-  EXPECT_GT(mesh_contacts, 60000u);
-  EXPECT_GT(cached, 150000u);
 }
 
 // The triangle cache (a sphere's candidate triangles of a fixed mesh kept between steps) gives
