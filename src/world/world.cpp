@@ -38,7 +38,13 @@ constexpr double inf = std::numeric_limits<double>::infinity();
 // microseconds per region, and far more on a loaded machine where idle threads spin). Results do
 // not depend on it: every stage assembles its output in a fixed order.
 constexpr std::size_t kParallelItems = 2048;  // bodies, for the cheap per-body loops
-constexpr std::int64_t kParallelPairs = 64;   // candidate pairs or contacts
+// Moving bodies, for the loops that move them (world meshes, integration) while the pair stages
+// run in threads: the states are then read on both cores anyway, and each body's world mesh and
+// integration cost ~0.1–0.2 µs, so that from a few hundred bodies on a second core pays (the 1k
+// granulate hoppers: 3.30 -> 3.12 ms per step on 2 threads; spheres, whose pair stages stay on
+// one thread at that size, keep their loops there too).
+constexpr std::size_t kParallelMovingWithPairs = 512;
+constexpr std::int64_t kParallelPairs = 64;  // candidate pairs or contacts
 
 // A mesh shape shared by every body that uses it.
 struct MeshShape {
@@ -273,6 +279,11 @@ struct World::Impl {
   // and in the state lines the two cores then exchange (docs/performance.md). Set by
   // narrow_phase(). Speed only: results do not depend on it.
   bool threaded_pairs = false;
+  // Whether the loops over the moving bodies run in threads.
+  bool thread_moving() const {
+    return moving.size() >= kParallelItems ||
+           (threaded_pairs && moving.size() >= kParallelMovingWithPairs);
+  }
   double energy_reference = 0.0;
   double penetration_limit = 0.0;
   // Margin by which boxes are grown before they are compared: ε, or with ε = 0 a small fraction
@@ -736,8 +747,9 @@ void World::Impl::broad_phase() {
   for (std::size_t i = 0; i < states.size(); ++i)
     if (active[i] && motions[i] != Motion::fixed) moving.push_back(static_cast<BodyId>(i));
   const auto nm = static_cast<std::int64_t>(moving.size());
-  // World geometry of moving meshes, each on the thread that integrates the body.
-#pragma omp parallel for schedule(static) num_threads(nt) if (moving.size() >= kParallelItems)
+  // World geometry of moving meshes, each on the thread that integrates the body (whether the
+  // last step's pair stages ran in threads: this step's are decided after the broad phase).
+#pragma omp parallel for schedule(static) num_threads(nt) if (thread_moving())
   for (std::int64_t kk = 0; kk < nm; ++kk) {
     const BodyId i = moving[static_cast<std::size_t>(kk)];
     if (kinds[i] == BodyKind::mesh) update_mesh_world(i);
@@ -1532,7 +1544,7 @@ StepStatus World::Impl::integrate() {
   // The bodies that broad_phase() listed as moving (none has been removed since), in the same
   // shares of the threads as their world meshes.
   const auto nm = static_cast<std::int64_t>(moving.size());
-#pragma omp parallel for schedule(static) num_threads(nt) if (moving.size() >= kParallelItems)
+#pragma omp parallel for schedule(static) num_threads(nt) if (thread_moving())
   for (std::int64_t kk = 0; kk < nm; ++kk) {
     const std::size_t i = moving[static_cast<std::size_t>(kk)];
     if (motions[i] == Motion::kinematic) integrate_kinematic(states[i], step_dt);
