@@ -41,8 +41,8 @@ constexpr std::size_t kParallelItems = 2048;  // bodies, for the cheap per-body 
 // Moving bodies, for the loops that move them (world meshes, integration) while the pair stages
 // run in threads: the states are then read on both cores anyway, and each body's world mesh and
 // integration cost ~0.1–0.2 µs, so that from a few hundred bodies on a second core pays (the 1k
-// granulate hoppers: 3.30 -> 3.12 ms per step on 2 threads; spheres, whose pair stages stay on
-// one thread at that size, keep their loops there too).
+// granulate hoppers: 2–7 % per step on 2 threads; spheres, whose pair stages stay on one thread
+// at that size, keep their loops there too).
 constexpr std::size_t kParallelMovingWithPairs = 512;
 constexpr std::int64_t kParallelPairs = 64;  // candidate pairs or contacts
 
