@@ -858,6 +858,12 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
 
 namespace {
 
+// The keys (a << 32) | b of triangle pairs, in their order.
+void pair_keys(std::span<const TrianglePair> pairs, std::vector<std::uint64_t>& keys) {
+  keys.clear();
+  for (const TrianglePair& c : pairs) keys.push_back((static_cast<std::uint64_t>(c.a) << 32) | c.b);
+}
+
 // The pairs of `keys` ((a << 32) | b) whose triangle boxes are within `limit` of each other (all
 // of them when the meshes have no boxes), in s.batch_keys in the order of `keys`, measured by the
 // batched exact kernel: s.batch_distance and s.batch_flags, and with `points` s.batch_points.
@@ -891,9 +897,7 @@ void measure_batch(const MeshView& mesh_a, const MeshView& mesh_b,
 void keep_pairs_within(const MeshView& mesh_a, const MeshView& mesh_b,
                        std::vector<TrianglePair>& pairs, double limit, NarrowPhaseScratch& s,
                        std::vector<double>& distances) {
-  s.keys.clear();
-  for (const TrianglePair& c : pairs)
-    s.keys.push_back((static_cast<std::uint64_t>(c.a) << 32) | c.b);
+  pair_keys(pairs, s.keys);
   measure_batch(mesh_a, mesh_b, s.keys, limit, false, s);
   pairs.clear();
   distances.clear();
@@ -917,9 +921,7 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
       params.length_scale > 0.0 ? range + kDepthSlackFraction * params.length_scale : kInf;
 
   // Candidates sorted and deduplicated: the result does not depend on the caller's order.
-  s.keys.clear();
-  for (const TrianglePair& c : candidates)
-    s.keys.push_back((static_cast<std::uint64_t>(c.a) << 32) | c.b);
+  pair_keys(candidates, s.keys);
   sorted_unique(s.keys);
 
   // The pairs that pass the box pre-test go through the batched exact kernel first
