@@ -227,11 +227,29 @@ double directional_separation(const Triangle& a, const Triangle& b, const Vec3& 
 // test restricted to the remembered axes: in a corner a pair pressed into the floor picks the
 // floor's normal, one pressed into the wall the wall's) among those it may continue: its shadow
 // along it must meet the other triangle, and its depth along it must not exceed
-// max(previous depth, own depth) by more than `slack`.
+// max(previous depth, own depth) by more than `slack` (may_continue).
 // The bound of that rule: a separation `sep` along a remembered normal continues its patch when
 // it is no deeper than the patch's last distance or the element's own by more than `slack`.
 bool within_memory_slack(double sep, double previous_distance, double own_distance, double slack) {
   return sep >= std::min({previous_distance, own_distance, 0.0}) - slack;
+}
+// Do the element's faces face each other across the normal n (weigh_element's test)?
+bool faces_meet_along(const Element& e, const Vec3& n) {
+  return dot(e.face_a, n) < 0.0 && dot(e.face_b, n) > 0.0 && -dot(e.face_a, e.face_b) > 0.0;
+}
+// The rule for element e at separation `sep` along the remembered normal n. The patch's last
+// distance counts only for faces that meet across n, the elements that carry the flat contact
+// (a face pressed deeper than the slack stays in its patch). For the others — edge-on faces,
+// triangles at the end of a wall — only their own depth does: the patch's last distance is the
+// smallest over its elements, so such an element measured along a normal that is not its own
+// could make it deeper step after step. A granulate sliding off the funnel's lower rim at ε = 0
+// was so measured 1.2 mm deep, 12 µm more every step, with the real overlap microns, until the
+// penetration check stopped the run; now the rim's pair leaves the wall's patch once it reads
+// more than the slack deeper than its own depth.
+bool may_continue(const Element& e, const Vec3& n, double sep, double previous_distance,
+                  double slack) {
+  return within_memory_slack(sep, faces_meet_along(e, n) ? previous_distance : 0.0, e.distance,
+                             slack);
 }
 
 bool assign_remembered(Element& e, const Triangle& ta, const Triangle& tb,
@@ -243,8 +261,7 @@ bool assign_remembered(Element& e, const Triangle& ta, const Triangle& tb,
     if (!(norm2(n) > 0.0)) continue;
     const double sep = directional_separation(ta, tb, n);
     if (!(sep < kInf)) continue;  // its shadow along n misses: no contact along n
-    if (within_memory_slack(sep, previous[k].distance, e.distance, slack) &&
-        (best < 0 || sep > best_sep))
+    if (may_continue(e, n, sep, previous[k].distance, slack) && (best < 0 || sep > best_sep))
       best = static_cast<int>(k), best_sep = sep;
   }
   if (best < 0) return false;
@@ -1097,15 +1114,15 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
         Element& e = s.elements[i];
         if (e.kind == ElementKind::separated || e.previous < 0 || e.previous == k) continue;
         const Triangle ta = mesh_a.triangle(e.ta), tb = mesh_b.triangle(e.tb);
-        // The rule of assign_remembered: along the patch's normal the element may be no deeper
-        // than its own depth or the patch's last by more than the slack. A deeper one belongs to
+        // The rule of assign_remembered (may_continue): along the patch's normal the element may
+        // be no deeper than its own depth or (facing) the patch's last by more than the slack. A
+        // deeper one belongs to
         // another contact and keeps its own measure: a weightless pair at the end of one wall,
         // attached to the contact with the other wall through a particle triangle touching both
         // (a granulate wedged in the funnel's outlet corner, sliding past the walls' lower rim,
         // was measured 23 mm deep along the other wall's normal and stopped a study run).
         const double sep = directional_separation(ta, tb, np);
-        if (!within_memory_slack(sep, previous[static_cast<std::size_t>(k)].distance, e.distance,
-                                 slack))
+        if (!may_continue(e, np, sep, previous[static_cast<std::size_t>(k)].distance, slack))
           continue;
         e.normal = np;
         e.distance = sep;

@@ -842,6 +842,49 @@ TEST(MeshMesh, NewOverlapElsewhereIsNotTheOldContactDeeper) {
   EXPECT_EQ(p[wall_patch].normal, (Vec3{1, 0, 0}));
 }
 
+TEST(MeshMesh, OnlyFacingElementsGrowDeeperThanTheirOwnDepthThroughMemory) {
+  // ε = 0, remembered normal +x (a wall's), last distance −2.9 mm, slack 0.1 × 2 mm. A vertical
+  // triangle (normal −x) whose apex pokes 10 µm up into the underside of a wall's end face W
+  // (normal −z, reaching x = 0 above it): along +x it is 3 mm deep (it must move 3 mm to clear
+  // W), its own depth is 10 µm, and the faces do not meet across +x. Measured along the memory
+  // it would make the patch 3 mm deep, a little more every step as it slides under the wall (a
+  // granulate sliding off the funnel's lower rim did so until the run stopped); it must keep
+  // its own depth. A face pressed that deep into a wall face keeps its patch and its depth along
+  // the memory.
+  const Body a(TriangleMesh{
+      {{-0.003, 0.001, -0.002}, {-0.003, -0.001, -0.002}, {-0.003, 0.0, 1e-5}}, {{0, 1, 2}}});
+  const Body end_face(
+      TriangleMesh{{{-0.02, -0.02, 0.0}, {-0.02, 0.02, 0.0}, {0.0, 0.0, 0.0}}, {{0, 1, 2}}});
+  const Body wall_face(
+      TriangleMesh{{{0.0, -0.02, -0.02}, {0.0, 0.02, -0.02}, {0.0, 0.0, 0.02}}, {{0, 1, 2}}});
+  ASSERT_LT(area_normal(a.mesh.triangle(0)).x, 0.0);
+  ASSERT_LT(area_normal(end_face.mesh.triangle(0)).z, 0.0);
+  ASSERT_GT(area_normal(wall_face.mesh.triangle(0)).x, 0.0);
+  constexpr double kLength = 0.002, kSlack = 0.1 * kLength;  // ε = 0
+  const std::vector<PreviousPatch> prev = {{{1, 0, 0}, {0.0, 0.0, 0.0}, -0.0029}};
+  const SignedClosestPoints own =
+      signed_closest_points(a.mesh.triangle(0), end_face.mesh.triangle(0));
+  ASSERT_TRUE(own.intersecting);
+  ASSERT_GT(own.distance, -2e-5);  // the 10 µm poke, not the 3 mm along +x
+  const auto p = contact(a, end_face, 0.0, prev, kLength);
+  ASSERT_EQ(p.size(), 1u) << describe(p);
+  // Not the memory's 3 mm: no deeper than its own depth by the slack (in fact its own measure).
+  EXPECT_GT(p[0].distance, std::min(own.distance, 0.0) - kSlack) << describe(p);
+  EXPECT_GT(p[0].distance, -1e-4) << describe(p);
+  // The same triangle tilted to pierce a wall face of normal +x 10 µm near its apex: 3 mm deep
+  // along +x too, its own depth 10 µm, but its face meets the wall's across +x.
+  const Body pressed(TriangleMesh{
+      {{-0.003, 0.001, -0.002}, {-0.003, -0.001, -0.002}, {1e-5, 0.0, 0.001}}, {{0, 1, 2}}});
+  ASSERT_LT(area_normal(pressed.mesh.triangle(0)).x, 0.0);
+  ASSERT_GT(signed_closest_points(pressed.mesh.triangle(0), wall_face.mesh.triangle(0)).distance,
+            -2e-5);
+  const auto q = contact(pressed, wall_face, 0.0, prev, kLength);
+  ASSERT_EQ(q.size(), 1u) << describe(q);
+  EXPECT_EQ(q[0].previous, 0);
+  EXPECT_NEAR(q[0].distance, -0.003, 1e-15);
+  EXPECT_EQ(q[0].normal, (Vec3{1, 0, 0}));
+}
+
 // ---------------------------------------------------------------------------------------------
 // Mesh–mesh: persistence.
 

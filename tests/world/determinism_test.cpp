@@ -243,17 +243,20 @@ TEST(Determinism, PairCacheChangesNoContact) {
     });
     return w;
   };
-  // The default range, 25 000 steps (0.25 s: the pile falls, forms and settles; the obstacles
-  // are moved by hand at step 15 000), and ε = 0, contact on overlap only, for 15 000 steps: the
-  // kept pairs that intersect have distance 0, which is not below that range, and must still be
-  // handed on (a cut of the lists that dropped them changed the peers' polyhedra hopper).
+  // The default range and ε = 0 (contact on overlap only), 25 000 steps each (0.25 s: the pile
+  // falls, forms and settles; the obstacles are moved by hand at step 15 000). At ε = 0 the kept
+  // pairs that intersect have distance 0, which is not below that range, and must still be
+  // handed on (a cut of the lists that dropped them changed the peers' polyhedra hopper); and
+  // from step 17 384 a granulate slides off the funnel's lower rim, whose pairs with it were
+  // once measured along the wall's remembered normal 12 µm deeper every step until the
+  // penetration check stopped the run at step 17 441 (may_continue in narrow_phase.cpp).
   struct Case {
     double range;
     int steps;
     std::size_t mesh_contacts, cached;  // at least, in all and over the last 5000 steps
   };
   for (const Case& k : {Case{WorldSettings{}.contact_range, 25000, 60000, 150000},
-                        Case{0.0, 15000, 20000, 100000}}) {
+                        Case{0.0, 25000, 40000, 100000}}) {
     SCOPED_TRACE(k.range);
     World with = scene(true, k.range), without = scene(false, k.range);
     std::size_t cached = 0, mesh_contacts = 0;
@@ -278,8 +281,8 @@ TEST(Determinism, PairCacheChangesNoContact) {
         }
     }
     // The granulates touch each other and the floor (85 000 such contacts in all with the
-    // default range, 30 000 at ε = 0), and in the last 5000 steps ~30–50 mesh pairs per step come
-    // from the cache (243 000 and 158 000).
+    // default range, 52 000 at ε = 0), and in the last 5000 steps ~30–50 mesh pairs per step come
+    // from the cache (243 000 and 168 000).
     EXPECT_GT(mesh_contacts, k.mesh_contacts);
     EXPECT_GT(cached, k.cached);
   }
