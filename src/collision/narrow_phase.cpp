@@ -698,7 +698,9 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
     const Vec3 v = centre - q;
     const double len = norm(v);
     const Vec3 nt = reversed ? -normalized(big_n) : normalized(big_n);
-    Element e;
+    // Built in place (an Element is ~440 bytes: a local copied in cost more than the rest of a
+    // sphere's element), taken back when it is out of range.
+    Element& e = s.elements.emplace_back();
     e.tb = t;
     e.on_b = q;
     if (len > 0.0 && dot(v, nt) >= 0.0) {
@@ -708,14 +710,17 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
       e.distance = -len - radius;
       e.normal = -v / len;
       e.kind = ElementKind::behind;
-    } else {
-      if (!(norm2(nt) > 0.0)) continue;  // the centre on a degenerate triangle: no direction
+    } else if (norm2(nt) > 0.0) {
       e.distance = -radius;
       e.normal = nt;
       e.kind = ElementKind::behind;
+    } else {  // the centre on a degenerate triangle: no direction
+      s.elements.pop_back();
+      continue;
     }
     if (!(e.distance < range)) {
       if (e.kind == ElementKind::separated) far_front = std::min(far_front, len);
+      s.elements.pop_back();
       continue;
     }
     e.on_a = centre - radius * e.normal;
@@ -726,7 +731,6 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
       const double lb = dot(cross(tri.c - q, tri.a - q), big_n) / nn;
       e.interior = std::min({la, lb, 1.0 - la - lb}) > kInteriorTolerance;
     }
-    s.elements.push_back(e);
   }
   // Memory first (SPEC §2: a continued contact never flips). An element that points against a
   // remembered normal while its closest point lies within R of that patch's point is the same
