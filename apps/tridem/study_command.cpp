@@ -114,6 +114,10 @@ struct StudyOptions {
   double end_time = -1;           // -1: the scenarios' (8 s), or kQuickEndTime with --quick
   std::vector<std::string> only;  // variant names or folders; empty: all six
   bool report = false;            // tables from the finished runs only; nothing is run
+  // > 0: run only this seed of each variant (a variant without random input has its one run as
+  // seed 1); the other seeds' finished runs are reused, the rest left out as with --report. Two
+  // processes (or machines sharing the folder) may so run a study's seeds side by side.
+  int seed = 0;
   double checkpoint_wall = kDefaultCheckpointWall;  // s of wall time between checkpoints
 };
 
@@ -312,7 +316,7 @@ std::string md_report(const std::vector<Row>& rows, const StudyOptions& o, int p
                       double end_time, double total_wall,
                       const std::vector<std::string>& not_finished) {
   std::string out = "# Hopper study: symmetry of the pile (the study's Tables 3.1 and 3.2)\n\n";
-  if (o.report) {
+  if (o.report || o.seed > 0) {
     std::string pending;
     for (const Row& r : rows)
       if (r.pending > 0)
@@ -321,9 +325,12 @@ std::string md_report(const std::vector<Row>& rows, const StudyOptions& o, int p
     for (const std::string& name : not_finished)
       pending += fmt::format("{}{} (all)", pending.empty() ? "" : ", ", name);
     out += fmt::format(
-        "**A report of the runs finished so far** (`--report`: nothing was run). Up to {} seed{} "
-        "per variant; the runs column below says how many finished. Not finished yet, left "
-        "out: {}. Wall time of the runs shown: {:.0f} s.\n\n",
+        "**A report of the runs finished so far** ({}). Up to {} seed{} per variant; the runs "
+        "column below says how many finished. Not finished yet, left out: {}. Wall time of the "
+        "runs shown: {:.0f} s.\n\n",
+        o.report
+            ? std::string("`--report`: nothing was run")
+            : fmt::format("`--seed {}`: this command ran seed {} of each variant", o.seed, o.seed),
         o.seeds, o.seeds == 1 ? "" : "s", pending.empty() ? std::string("none") : pending,
         total_wall);
   }
@@ -334,8 +341,11 @@ std::string md_report(const std::vector<Row>& rows, const StudyOptions& o, int p
       particles == 1000 ? "as in the study" : "fewer than the study's 1000, of the same size",
       end_time, o.quick ? " (--quick)" : "", o.seeds, o.seeds == 1 ? "" : "s",
       o.threads < 0 ? std::string("of the scenarios (all cores)") : std::to_string(o.threads),
-      o.report ? std::string() : fmt::format("Total wall time {:.0f} s. ", total_wall),
-      o.quick ? " --quick" : "", o.report ? " --report" : "");
+      o.report || o.seed > 0 ? std::string()
+                             : fmt::format("Total wall time {:.0f} s. ", total_wall),
+      o.quick ? " --quick" : "",
+      o.report ? std::string(" --report")
+               : (o.seed > 0 ? fmt::format(" --seed {}", o.seed) : std::string()));
   out +=
       "Metrics on the final x positions of the particles in the domain (SPEC §6, formulas as "
       "written there: M_m and Var_m measure x_n from IE_m; the study's Table 3.1 evidently "
@@ -392,6 +402,11 @@ int run_study(const StudyOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   if (o.seeds < 1) {
     fmt::print(stderr, "tridem study: --seeds must be >= 1, got {}\n", o.seeds);
+    return 1;
+  }
+  if (o.seed > o.seeds) {
+    fmt::print(stderr, "tridem study: --seed {} is beyond --seeds {} (seeds are 1 to {})\n", o.seed,
+               o.seeds, o.seeds);
     return 1;
   }
   const int wanted = o.particles > 0 ? o.particles : (o.quick ? kQuickParticles : 1000);
@@ -481,8 +496,8 @@ int run_study(const StudyOptions& o) {
           continue;
         }
       }
-      if (o.report) {
-        ++pending;  // not finished (running, interrupted or never started): left out
+      if (o.report || (o.seed > 0 && seed != o.seed)) {
+        ++pending;  // not finished (running, interrupted, never started or another's): left out
         continue;
       }
       if (same && fs::exists(dir / "checkpoint.bin", ec))
@@ -524,7 +539,7 @@ int run_study(const StudyOptions& o) {
                  r.wall_time);
       records.push_back(std::move(r));
     }
-    if (o.report && records.empty()) {
+    if ((o.report || o.seed > 0) && records.empty() && failed == 0) {
       not_finished.push_back(v.name);
       continue;
     }
@@ -532,11 +547,12 @@ int run_study(const StudyOptions& o) {
     rows.back().pending = pending;
   }
 
-  if (o.report && rows.empty()) {
+  if ((o.report || o.seed > 0) && rows.empty()) {
     fmt::print(stderr,
-               "tridem study: --report: no finished run in {} for these options (particles, "
-               "time limit, variants: a run counts only with the inputs it ran with)\n",
-               out.string());
+               "tridem study: {}: no finished run in {} for these options (particles, time limit, "
+               "variants: a run counts only with the inputs it ran with){}\n",
+               o.report ? std::string("--report") : fmt::format("--seed {}", o.seed), out.string(),
+               o.report ? "" : "; a variant without random input runs only as seed 1");
     return 1;
   }
   const double total_wall =
@@ -546,7 +562,7 @@ int run_study(const StudyOptions& o) {
     return 1;
   }
   double wall = total_wall;
-  if (o.report) {  // what the runs shown took, not this command
+  if (o.report || o.seed > 0) {  // what the runs shown took, not this command
     wall = 0;
     for (const Row& r : rows)
       for (const Record& rec : r.runs) wall += rec.wall_time;
@@ -623,6 +639,11 @@ void add_study_commands(CLI::App& app, int& exit_code) {
                 "changes no result: a study resumed with another value reuses its runs)")
       ->check(seconds_check(true))
       ->capture_default_str();
+  s->add_option("--seed", o->seed,
+                "Run only this seed of each variant (1 to --seeds; a variant without random "
+                "input runs as seed 1), reusing the others' finished runs: several processes or "
+                "machines sharing --out may run a study's seeds side by side")
+      ->check(CLI::Range(1, 1000));
   s->add_flag("--report", o->report,
               "Run nothing: write the tables and pictures from the runs that have finished (of a "
               "study still running, or left unfinished), naming those that have not");

@@ -91,6 +91,33 @@ r = run(*tiny, "--report", "--out", "nowhere")
 check("report: no study folder named", r.returncode == 1 and "no study in nowhere" in r.stderr,
       r.stderr)
 
+# --seed K: only seed K of each variant runs (a variant without random input runs as seed 1);
+# two processes sharing --out run a study's seeds side by side. Seed 2 alone gives the very run
+# of the whole study's seed 2; the whole study afterwards reuses it and gives the same table.
+r = run(*tiny, "--threads", "1", "--out", "sp", "--seed", "2")
+check("seed 2: exit 0, runs only seed 2", r.returncode == 0
+      and os.path.exists("sp/triangle_nonuniform/seed2/final_x.csv")
+      and not os.path.exists("sp/triangle_nonuniform/seed1")
+      and not os.path.exists("sp/sphere/run"), r.stderr[-1000:])
+check("seed 2: the same run as the whole study's seed 2",
+      os.path.exists("sp/triangle_nonuniform/seed2/final_x.csv")
+      and open("sp/triangle_nonuniform/seed2/final_x.csv").read()
+      == open("t1/triangle_nonuniform/seed2/final_x.csv").read())
+md = open("sp/symmetry.md").read() if os.path.exists("sp/symmetry.md") else ""
+check("seed 2: says what it ran and what is left out", "`--seed 2`" in md
+      and "*Triangle (1 of its runs)" in md and "Sphere (all)" in md, md[:600])
+r = run(*tiny, "--threads", "1", "--out", "sp")
+check("seed 2, then all: reuses seed 2, same table", r.returncode == 0
+      and r.stderr.count("reused") == 1 and strip(rows("sp/symmetry.csv")) == strip(a),
+      r.stderr[-1000:])
+r = run(*tiny, "--out", "sp", "--seed", "3")
+check("--seed beyond --seeds refused", r.returncode == 1 and "--seed 3 is beyond --seeds 2"
+      in r.stderr, r.stderr)
+r = run(*[x if x != "sphere,triangle_nonuniform" else "sphere" for x in tiny], "--out", "sp2",
+        "--seed", "2")
+check("--seed 2 of a variant without random input: nothing to run, said", r.returncode == 1
+      and "runs only as seed 1" in r.stderr, r.stderr)
+
 # Interrupted: SIGINT during a run leaves its checkpoint; the same command continues from it
 # and ends with the table a straight study gives.
 one = ["study", "symmetry", "--particles", "8", "--seeds", "1", "--end-time", "1.0", "--threads",
