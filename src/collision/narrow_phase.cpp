@@ -1120,11 +1120,11 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
         const Triangle ta = mesh_a.triangle(e.ta), tb = mesh_b.triangle(e.tb);
         // The rule of assign_remembered (may_continue): along the patch's normal the element may
         // be no deeper than its own depth or (facing) the patch's last by more than the slack. A
-        // deeper one belongs to
-        // another contact and keeps its own measure: a weightless pair at the end of one wall,
-        // attached to the contact with the other wall through a particle triangle touching both
-        // (a granulate wedged in the funnel's outlet corner, sliding past the walls' lower rim,
-        // was measured 23 mm deep along the other wall's normal and stopped a study run).
+        // deeper one belongs to another contact and keeps its own measure: a weightless pair at
+        // the end of one wall, attached to the contact with the other wall through a particle
+        // triangle touching both (a granulate wedged in the funnel's outlet corner, sliding past
+        // the walls' lower rim, was measured 23 mm deep along the other wall's normal and stopped
+        // a study run).
         const double sep = directional_separation(ta, tb, np);
         if (!may_continue(e, np, sep, previous[static_cast<std::size_t>(k)].distance, slack))
           continue;

@@ -102,7 +102,9 @@ struct NarrowPhaseParams {
   // (2) A deep element continues a remembered normal only if its depth along it exceeds
   // max(previous depth, own depth) by less than ε + 0.1·length_scale: a pair that overlaps a
   // whole triangle's height along the old normal is a new contact in another direction (e.g. at
-  // ε = 0 a cube resting on a floor slides into a wall), not the old contact grown deeper.
+  // ε = 0 a cube resting on a floor slides into a wall), not the old contact grown deeper. The
+  // previous depth counts only for an element whose faces meet across the old normal; the
+  // others (edge-on faces, a wall's end) are bounded by their own depth alone.
   // Sphere–mesh uses the radius for its own memory rule; length_scale only for (1).
   double length_scale = 0.0;
   // Both bodies convex (granulates are convex hulls; the sphere counts as convex): then they touch
