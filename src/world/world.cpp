@@ -413,6 +413,9 @@ struct World::Impl {
   void narrow_phase();
   void contact_update();
   void compute_forces();
+  // Body i's total contact force and torque of the last step: the exact fixed-point sums over
+  // its gather entries (zero before the first step).
+  void gather(std::size_t i, Vec3& force, Vec3& torque) const;
   StepStatus integrate();
 
   void narrow_pair(std::uint32_t k, ThreadScratch& ts);
@@ -1503,12 +1506,20 @@ void World::Impl::compute_forces() {
     gather_entries[gather_cursor[contact_bodies[k][0]]++] = static_cast<std::uint32_t>(2 * k);
     gather_entries[gather_cursor[contact_bodies[k][1]]++] = static_cast<std::uint32_t>(2 * k + 1);
   }
+  // Only the free bodies' sums are needed to move them; an obstacle's (half of the entries in a
+  // hopper: every particle on the funnel is one) is summed when asked for (World::force).
   const auto nbi = static_cast<std::int64_t>(nb);
 #pragma omp parallel for schedule(static) \
     num_threads(nt) if (static_cast <std::size_t>(nbi) >= kParallelItems)
   for (std::int64_t ii = 0; ii < nbi; ++ii) {
     const auto i = static_cast<std::size_t>(ii);
-    FixedVec3 f, t;
+    if (motions[i] == Motion::free) gather(i, forces[i], torques[i]);
+  }
+}
+
+void World::Impl::gather(std::size_t i, Vec3& force, Vec3& torque) const {
+  FixedVec3 f, t;
+  if (i + 1 < gather_offsets.size())
     for (std::uint32_t e = gather_offsets[i]; e < gather_offsets[i + 1]; ++e) {
       const std::uint32_t entry = gather_entries[e];
       const std::size_t k = entry >> 1;
@@ -1520,9 +1531,8 @@ void World::Impl::compute_forces() {
         t.add(contact_torque_a[k]);
       }
     }
-    forces[i] = f.value();
-    torques[i] = t.value();
-  }
+  force = f.value();
+  torque = t.value();
 }
 
 // =============================================================================================
@@ -1695,8 +1705,18 @@ std::vector<Vec3> World::world_vertices(BodyId id) const {
   for (std::size_t i = 0; i < out.size(); ++i) out[i] = r * m.vertices[i] + s.position;
   return out;
 }
-Vec3 World::force(BodyId id) const { return impl_->forces[id]; }
-Vec3 World::torque(BodyId id) const { return impl_->torques[id]; }
+Vec3 World::force(BodyId id) const {
+  if (impl_->motions[id] == Motion::free) return impl_->forces[id];
+  Vec3 f, t;
+  impl_->gather(id, f, t);  // an obstacle's sums are made on request
+  return f;
+}
+Vec3 World::torque(BodyId id) const {
+  if (impl_->motions[id] == Motion::free) return impl_->torques[id];
+  Vec3 f, t;
+  impl_->gather(id, f, t);
+  return t;
+}
 const std::vector<Contact>& World::contacts() const { return impl_->contacts; }
 const StepProfile& World::profile() const { return impl_->profile; }
 const StepProfile& World::total_profile() const { return impl_->total_profile; }

@@ -22,7 +22,7 @@ TEST(Rest, CubeOnFloorStaysAtRestFor1e5Steps) {
   // it has not turned, and its speed in the last steps is no larger than in the first ones.
   const double k = 1e4, rho = 700, edge = 0.01, eps = 0.001;
   World w = test::make_world(WorldSettings{}, test::material(k));
-  add_floor(w);
+  const BodyId floor = add_floor(w);
   const double m = edge * edge * edge * rho;
   const BodyId cube = add_cube(w, edge, {0.01, -0.02, edge / 2 + eps - m * g / k});
   const Vec3 x0 = w.state(cube).position;
@@ -38,6 +38,18 @@ TEST(Rest, CubeOnFloorStaysAtRestFor1e5Steps) {
   EXPECT_LT(norm(w.state(cube).angular_velocity), 1e-9);
   EXPECT_EQ(w.contacts().size(), 1u);
   EXPECT_NEAR(w.force(cube).z, m * g, 1e-9 * m * g);  // the floor carries the weight
+  // And is pushed back by as much (an obstacle's sums are made on request): exactly, both sums
+  // being exact over the one contact force. The two torques differ by the couple of that force
+  // between the centres, (x_floor − x_cube) × F (the rolling and rocking torques cancel), to the
+  // round-off of the terms: a few ulps of the levers times the force.
+  ASSERT_EQ(w.motion(floor), Motion::fixed);
+  EXPECT_EQ(w.force(floor), -w.force(cube));
+  const Contact& c = w.contacts()[0];
+  const Vec3 xa = w.state(c.a).position, xb = w.state(c.b).position;  // force_on_a acts on c.a
+  const Vec3 couple = cross(xb - xa, c.force_on_a);
+  const double levers = distance(c.point, xa) + distance(c.point, xb);
+  EXPECT_LT(norm(w.torque(cube) + w.torque(floor) - couple), 1e-15 * levers * norm(c.force_on_a));
+  EXPECT_GT(norm(w.torque(floor)), 1e-3 * levers * norm(c.force_on_a));  // not trivially 0
 }
 
 TEST(Rest, GranulatesDroppedIntoABoxSettle) {
