@@ -2,8 +2,12 @@
 # The peers' hopper benchmark run by tridem on the same work (../../../shared/peers/README.md):
 # generates the setup, runs peer_hopper.toml for 100 000 steps on 1 and 2 threads, prints the
 # wall time, particle-steps per second and the discharged count after 1 s, and appends them to
-# bench/results/peer_hopper.csv. Time a peer (e.g. `lmp -in .../lammps/in.hopper`) in the same
-# session: figures on a shared machine move by 10-20 %.
+# bench/results/peer_hopper.csv. Right after tridem's one-thread run, every peer of PEERS that is
+# installed (default "lammps liggghts": `apt-get install lammps liggghts`; none with PEERS="")
+# runs the same setup on one process: its own loop time, particle-steps per second, discharged
+# count and tridem's time over it are printed and appended to bench/results/peer_hopper_peers.csv
+# (figures on a shared machine move by 10-50 % within minutes: only runs of the same minutes
+# compare). LAMMPS's input models the funnel as analytic regions; LIGGGHTS's reads the same STL.
 #   bash bench/peer_hopper/run.sh [TRIDEM_BINARY] [PEERS_DIR]
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -16,11 +20,38 @@ python3 "$peers/gen_setup.py" "$work" > /dev/null
 cp "$here/peer_hopper.toml" "$work/"
 csv="$root/bench/results/peer_hopper.csv"
 [ -f "$csv" ] || echo "date,threads,steps,wall_s,particle_steps_per_s,discharged_1s,machine" > "$csv"
+machine="$(nproc) vCPU $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
+peers_csv="$root/bench/results/peer_hopper_peers.csv"
+# One peer on one process in the setup folder: its loop time against tridem's one-thread wall.
+run_peer() {
+  local code=$1 binary=$2 tridem_wall=$3 log loop discharged
+  log="$work/$code.log"
+  (cd "$work" && "$binary" -in "$peers/$code/in.hopper" -log none > "$log" 2>&1) ||
+    { echo "$code: failed, see its output:" >&2; tail -5 "$log" >&2; return 0; }
+  loop=$(sed -n 's/^Loop time of \([0-9.eE+-]*\) on 1 procs.*/\1/p' "$log" | tail -1)
+  discharged=$(sed -n 's/.*RESULT .*discharged=\([0-9]*\).*/\1/p' "$log" | tail -1)
+  [ -n "$loop" ] || { echo "$code: no loop time in its output" >&2; return 0; }
+  python3 - "$code" "$loop" "$discharged" "$tridem_wall" <<'PY'
+import sys
+code, loop, out, tridem = sys.argv[1], float(sys.argv[2]), sys.argv[3], float(sys.argv[4])
+print(f"{code} processes=1 steps=100000 loop={loop:.1f} s particle-steps/s={1000 * 100000 / loop:.3g} "
+      f"discharged(1 s)={out}; tridem's one-thread time over it: {tridem / loop:.2f}x")
+PY
+  [ -f "$peers_csv" ] || echo "date,code,processes,steps,loop_s,particle_steps_per_s,discharged_1s,tridem_1thread_wall_s,machine" > "$peers_csv"
+  echo "$(date -u +%F),$code,1,100000,$loop,$(python3 -c "print(1000 * 100000 / $loop)"),$discharged,$tridem_wall,$machine" >> "$peers_csv"
+}
 for threads in 1 2; do
   (cd "$work" && "$tridem" run peer_hopper.toml --out "out$threads" --threads "$threads" --quiet)
   read -r steps wall rate < <(python3 -c "import json; j = json.load(open('$work/out$threads/summary.json')); print(j['steps'], j['wall_time'], j['particle_steps_per_second'])")
   discharged=$(/usr/bin/python3 "$here/discharged.py" "$work/out$threads" | tail -1 | cut -f2)
   printf 'tridem threads=%s steps=%s wall=%.1f s particle-steps/s=%.3g discharged(1 s)=%s\n' \
     "$threads" "$steps" "$wall" "$rate" "$discharged"
-  echo "$(date -u +%F),$threads,$steps,$wall,$rate,$discharged,$(nproc) vCPU $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)" >> "$csv"
+  echo "$(date -u +%F),$threads,$steps,$wall,$rate,$discharged,$machine" >> "$csv"
+  if [ "$threads" = 1 ]; then
+    for code in ${PEERS-lammps liggghts}; do
+      case $code in lammps) binary=lmp ;; liggghts) binary=liggghts ;; *) echo "run.sh: unknown peer '$code' (lammps, liggghts)" >&2; continue ;; esac
+      if command -v "$binary" > /dev/null; then run_peer "$code" "$binary" "$wall"
+      else echo "$code: not installed (apt-get install $code), not run" >&2; fi
+    done
+  fi
 done
