@@ -223,6 +223,13 @@ double directional_separation(const Triangle& a, const Triangle& b, const Vec3& 
   return -s;
 }
 
+// Do the element's faces face each other across the normal n (n_a·n < 0 < n_b·n, n_a·n_b < 0)?
+// Only such a pair carries weight (weigh_element) and may deepen its patch through memory
+// (may_continue).
+bool faces_meet_along(const Element& e, const Vec3& n) {
+  return dot(e.face_a, n) < 0.0 && dot(e.face_b, n) > 0.0 && -dot(e.face_a, e.face_b) > 0.0;
+}
+
 // A deep element takes the remembered normal along which it separates most (the separating-axis
 // test restricted to the remembered axes: in a corner a pair pressed into the floor picks the
 // floor's normal, one pressed into the wall the wall's) among those it may continue: its shadow
@@ -232,10 +239,6 @@ double directional_separation(const Triangle& a, const Triangle& b, const Vec3& 
 // it is no deeper than the patch's last distance or the element's own by more than `slack`.
 bool within_memory_slack(double sep, double previous_distance, double own_distance, double slack) {
   return sep >= std::min({previous_distance, own_distance, 0.0}) - slack;
-}
-// Do the element's faces face each other across the normal n (weigh_element's test)?
-bool faces_meet_along(const Element& e, const Vec3& n) {
-  return dot(e.face_a, n) < 0.0 && dot(e.face_b, n) > 0.0 && -dot(e.face_a, e.face_b) > 0.0;
 }
 // The rule for element e at separation `sep` along the remembered normal n. The patch's last
 // distance counts only for faces that meet across n, the elements that carry the flat contact
@@ -309,7 +312,7 @@ void clip_element(Element& e, const Triangle& ta, const Triangle& tb, double ran
 // −n_a·n_b is the projected area: perpendicular faces give nothing.
 void weigh_element(Element& e) {
   const double facing = -dot(e.face_a, e.face_b);
-  if (dot(e.face_a, e.normal) < 0.0 && dot(e.face_b, e.normal) > 0.0 && facing > 0.0) {
+  if (faces_meet_along(e, e.normal)) {
     e.weight = 0.5 * e.overlap_area * facing;
     e.weighted_point = (0.5 * facing) * e.overlap_moment;
     e.pressure = 0.5 * e.overlap_pressure * facing;
