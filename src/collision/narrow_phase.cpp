@@ -235,24 +235,21 @@ bool faces_meet_along(const Element& e, const Vec3& n) {
 // floor's normal, one pressed into the wall the wall's) among those it may continue: its shadow
 // along it must meet the other triangle, and its depth along it must not exceed
 // max(previous depth, own depth) by more than `slack` (may_continue).
-// The bound of that rule: a separation `sep` along a remembered normal continues its patch when
-// it is no deeper than the patch's last distance or the element's own by more than `slack`.
-bool within_memory_slack(double sep, double previous_distance, double own_distance, double slack) {
-  return sep >= std::min({previous_distance, own_distance, 0.0}) - slack;
-}
-// The rule for element e at separation `sep` along the remembered normal n. The patch's last
-// distance counts only for faces that meet across n, the elements that carry the flat contact
-// (a face pressed deeper than the slack stays in its patch). For the others — edge-on faces,
-// triangles at the end of a wall — only their own depth does: the patch's last distance is the
-// smallest over its elements, so such an element measured along a normal that is not its own
-// could make it deeper step after step. A granulate sliding off the funnel's lower rim at ε = 0
-// was so measured 1.2 mm deep, 12 µm more every step, with the real overlap microns, until the
-// penetration check stopped the run; now the rim's pair leaves the wall's patch once it reads
-// more than the slack deeper than its own depth.
+//
+// The bound of that rule: element e at separation `sep` along the remembered normal n continues
+// its patch when it is no deeper than its own distance, or the patch's last, by more than
+// `slack`. The patch's last distance counts only for faces that meet across n, the elements that
+// carry the flat contact (a face pressed deeper than the slack stays in its patch). For the
+// others — edge-on faces, triangles at the end of a wall — only their own depth does: the
+// patch's last distance is the smallest over its elements, so such an element measured along a
+// normal that is not its own could make it deeper step after step. A granulate sliding off the
+// funnel's lower rim at ε = 0 was so measured 1.2 mm deep, 12 µm more every step, with the real
+// overlap microns, until the penetration check stopped the run; now the rim's pair leaves the
+// wall's patch once it reads more than the slack deeper than its own depth.
 bool may_continue(const Element& e, const Vec3& n, double sep, double previous_distance,
                   double slack) {
-  return within_memory_slack(sep, faces_meet_along(e, n) ? previous_distance : 0.0, e.distance,
-                             slack);
+  const double previous = faces_meet_along(e, n) ? previous_distance : 0.0;
+  return sep >= std::min({previous, e.distance, 0.0}) - slack;
 }
 
 bool assign_remembered(Element& e, const Triangle& ta, const Triangle& tb,
