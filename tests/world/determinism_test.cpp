@@ -250,30 +250,30 @@ TEST(Determinism, PairCacheChangesNoContact) {
   // from step 17 384 a granulate slides off the funnel's lower rim, whose pairs with it were
   // once measured along the wall's remembered normal 12 µm deeper every step until the
   // penetration check stopped the run at step 17 441 (may_continue in narrow_phase.cpp).
+  constexpr int kSteps = 25000;
   struct Case {
     double range;
-    int steps;
     std::size_t mesh_contacts, cached;  // at least, in all and over the last 5000 steps
   };
-  for (const Case& k : {Case{WorldSettings{}.contact_range, 25000, 60000, 150000},
-                        Case{0.0, 25000, 40000, 100000}}) {
+  for (const Case& k :
+       {Case{WorldSettings{}.contact_range, 60000, 150000}, Case{0.0, 40000, 100000}}) {
     SCOPED_TRACE(k.range);
     World with = scene(true, k.range), without = scene(false, k.range);
     std::size_t cached = 0, mesh_contacts = 0;
-    for (int i = 0; i < k.steps; ++i) {
+    for (int i = 0; i < kSteps; ++i) {
       ASSERT_TRUE(with.step().ok());
       ASSERT_TRUE(without.step().ok());
-      if (i >= k.steps - 5000) cached += with.stats().cached_pairs;
+      if (i >= kSteps - 5000) cached += with.stats().cached_pairs;
       EXPECT_EQ(without.stats().cached_pairs, 0u);
       for (const Contact& c : with.contacts()) mesh_contacts += c.a != 0 && c.b != 0;
       if (i % 100 == 99)
         ASSERT_EQ(with.state_hash(), without.state_hash()) << "after step " << i + 1;
       if (i == 15000)  // the obstacles moved by hand: the cache must see fixed bodies move
         for (World* w : {&with, &without}) {
-          BodyState floor = w->state(1);  // raised into the pile by 0.3 of the range
+          BodyState floor = w->state(1);  // raised into the pile by 0.3 mm
           floor.position.z += 3e-4;
           w->set_state(1, floor);
-          BodyState funnel = w->state(0);  // slid by 0.2 of the range and turned by 1e-4 rad
+          BodyState funnel = w->state(0);  // slid by 0.2 mm and turned by 1e-4 rad
           funnel.position.x += 2e-4;
           funnel.orientation =
               normalized(Quat::from_axis_angle({0, 0, 1}, 1e-4) * funnel.orientation);
