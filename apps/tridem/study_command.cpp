@@ -119,6 +119,13 @@ struct StudyOptions {
   // processes (or machines sharing the folder) may so run a study's seeds side by side.
   int seed = 0;
   double checkpoint_wall = kDefaultCheckpointWall;  // s of wall time between checkpoints
+
+  // The tables show the finished runs, not only this command's (--report or --seed).
+  bool partial() const { return report || seed > 0; }
+  // The option that makes them partial, as the user wrote it.
+  std::string partial_option() const {
+    return report ? std::string("--report") : fmt::format("--seed {}", seed);
+  }
 };
 
 // --quick: fewer particles of the same size, and a shorter time limit.
@@ -316,7 +323,7 @@ std::string md_report(const std::vector<Row>& rows, const StudyOptions& o, int p
                       double end_time, double total_wall,
                       const std::vector<std::string>& not_finished) {
   std::string out = "# Hopper study: symmetry of the pile (the study's Tables 3.1 and 3.2)\n\n";
-  if (o.report || o.seed > 0) {
+  if (o.partial()) {
     std::string pending;
     for (const Row& r : rows)
       if (r.pending > 0)
@@ -328,9 +335,9 @@ std::string md_report(const std::vector<Row>& rows, const StudyOptions& o, int p
         "**A report of the runs finished so far** ({}). Up to {} seed{} per variant; the runs "
         "column below says how many finished. Not finished yet, left out: {}. Wall time of the "
         "runs shown: {:.0f} s.\n\n",
-        o.report
-            ? std::string("`--report`: nothing was run")
-            : fmt::format("`--seed {}`: this command ran seed {} of each variant", o.seed, o.seed),
+        o.report ? std::string("`--report`: nothing was run")
+                 : fmt::format("`{}`: this command ran seed {} of each variant", o.partial_option(),
+                               o.seed),
         o.seeds, o.seeds == 1 ? "" : "s", pending.empty() ? std::string("none") : pending,
         total_wall);
   }
@@ -341,11 +348,8 @@ std::string md_report(const std::vector<Row>& rows, const StudyOptions& o, int p
       particles == 1000 ? "as in the study" : "fewer than the study's 1000, of the same size",
       end_time, o.quick ? " (--quick)" : "", o.seeds, o.seeds == 1 ? "" : "s",
       o.threads < 0 ? std::string("of the scenarios (all cores)") : std::to_string(o.threads),
-      o.report || o.seed > 0 ? std::string()
-                             : fmt::format("Total wall time {:.0f} s. ", total_wall),
-      o.quick ? " --quick" : "",
-      o.report ? std::string(" --report")
-               : (o.seed > 0 ? fmt::format(" --seed {}", o.seed) : std::string()));
+      o.partial() ? std::string() : fmt::format("Total wall time {:.0f} s. ", total_wall),
+      o.quick ? " --quick" : "", o.partial() ? " " + o.partial_option() : std::string());
   out +=
       "Metrics on the final x positions of the particles in the domain (SPEC §6, formulas as "
       "written there: M_m and Var_m measure x_n from IE_m; the study's Table 3.1 evidently "
@@ -539,7 +543,7 @@ int run_study(const StudyOptions& o) {
                  r.wall_time);
       records.push_back(std::move(r));
     }
-    if ((o.report || o.seed > 0) && records.empty() && failed == 0) {
+    if (o.partial() && records.empty() && failed == 0) {
       not_finished.push_back(v.name);
       continue;
     }
@@ -547,11 +551,11 @@ int run_study(const StudyOptions& o) {
     rows.back().pending = pending;
   }
 
-  if ((o.report || o.seed > 0) && rows.empty()) {
+  if (o.partial() && rows.empty()) {
     fmt::print(stderr,
                "tridem study: {}: no finished run in {} for these options (particles, time limit, "
                "variants: a run counts only with the inputs it ran with){}\n",
-               o.report ? std::string("--report") : fmt::format("--seed {}", o.seed), out.string(),
+               o.partial_option(), out.string(),
                o.report ? "" : "; a variant without random input runs only as seed 1");
     return 1;
   }
@@ -562,7 +566,7 @@ int run_study(const StudyOptions& o) {
     return 1;
   }
   double wall = total_wall;
-  if (o.report || o.seed > 0) {  // what the runs shown took, not this command
+  if (o.partial()) {  // what the runs shown took, not this command
     wall = 0;
     for (const Row& r : rows)
       for (const Record& rec : r.runs) wall += rec.wall_time;
