@@ -22,23 +22,28 @@ csv="$root/bench/results/peer_hopper.csv"
 [ -f "$csv" ] || echo "date,threads,steps,wall_s,particle_steps_per_s,discharged_1s,machine" > "$csv"
 machine="$(nproc) vCPU $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
 peers_csv="$root/bench/results/peer_hopper_peers.csv"
-# One peer on one process in the setup folder: its loop time against tridem's one-thread wall.
+# One peer on one process in the setup folder: its loop time against tridem's one-thread wall
+# (the same 1000 spheres and step count), printed and appended to peers_csv.
 run_peer() {
-  local code=$1 binary=$2 tridem_wall=$3 log loop discharged
+  local code=$1 binary=$2 steps=$3 tridem_wall=$4 log loop discharged
   log="$work/$code.log"
   (cd "$work" && "$binary" -in "$peers/$code/in.hopper" -log none > "$log" 2>&1) ||
     { echo "$code: failed, see its output:" >&2; tail -5 "$log" >&2; return 0; }
   loop=$(sed -n 's/^Loop time of \([0-9.eE+-]*\) on 1 procs.*/\1/p' "$log" | tail -1)
   discharged=$(sed -n 's/.*RESULT .*discharged=\([0-9]*\).*/\1/p' "$log" | tail -1)
   [ -n "$loop" ] || { echo "$code: no loop time in its output" >&2; return 0; }
-  python3 - "$code" "$loop" "$discharged" "$tridem_wall" <<'PY'
-import sys
-code, loop, out, tridem = sys.argv[1], float(sys.argv[2]), sys.argv[3], float(sys.argv[4])
-print(f"{code} processes=1 steps=100000 loop={loop:.1f} s particle-steps/s={1000 * 100000 / loop:.3g} "
-      f"discharged(1 s)={out}; tridem's one-thread time over it: {tridem / loop:.2f}x")
-PY
   [ -f "$peers_csv" ] || echo "date,code,processes,steps,loop_s,particle_steps_per_s,discharged_1s,tridem_1thread_wall_s,machine" > "$peers_csv"
-  echo "$(date -u +%F),$code,1,100000,$loop,$(python3 -c "print(1000 * 100000 / $loop)"),$discharged,$tridem_wall,$machine" >> "$peers_csv"
+  python3 - "$code" "$steps" "$loop" "$discharged" "$tridem_wall" "$machine" "$peers_csv" <<'PY'
+import datetime, sys
+code, steps, loop, out, tridem, machine, csv = sys.argv[1:8]
+steps, loop, tridem = int(steps), float(loop), float(tridem)
+rate = 1000 * steps / loop
+print(f"{code} processes=1 steps={steps} loop={loop:.1f} s particle-steps/s={rate:.3g} "
+      f"discharged(1 s)={out}; tridem's one-thread time over it: {tridem / loop:.2f}x")
+date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d")
+with open(csv, "a") as f:
+    f.write(f"{date},{code},1,{steps},{loop},{rate},{out},{tridem},{machine}\n")
+PY
 }
 for threads in 1 2; do
   (cd "$work" && "$tridem" run peer_hopper.toml --out "out$threads" --threads "$threads" --quiet)
@@ -50,7 +55,7 @@ for threads in 1 2; do
   if [ "$threads" = 1 ]; then
     for code in ${PEERS-lammps liggghts}; do
       case $code in lammps) binary=lmp ;; liggghts) binary=liggghts ;; *) echo "run.sh: unknown peer '$code' (lammps, liggghts)" >&2; continue ;; esac
-      if command -v "$binary" > /dev/null; then run_peer "$code" "$binary" "$wall"
+      if command -v "$binary" > /dev/null; then run_peer "$code" "$binary" "$steps" "$wall"
       else echo "$code: not installed (apt-get install $code), not run" >&2; fi
     done
   fi
