@@ -67,7 +67,7 @@ double largest_extent(const Aabb& b) {
 // is larger so that a numerically non-convex sliver (round-off) can never overflow it.
 struct Polygon {
   static constexpr int kCapacity = 16;
-  std::array<Vec3, kCapacity> v;
+  std::array<Vec3, kCapacity + 1> v;  // one more: clip() writes a corner before counting it
   int n = 0;
 };
 
@@ -76,7 +76,7 @@ struct Polygon {
 // wholly inside is left as it is and one wholly outside emptied without walking it (30 % and 15 %
 // of the calls in a granulate hopper); the walk gives the same in both cases. Returns true when
 // the part was written to `out` (else it is `in`, which may have been emptied).
-bool clip(Polygon& in, Polygon& out, const Vec3& m, double offset) {
+bool clip(Polygon& __restrict in, Polygon& __restrict out, const Vec3& m, double offset) {
   if (in.n == 0) return false;
   std::array<double, Polygon::kCapacity> d;
   int inside = 0;
@@ -95,9 +95,11 @@ bool clip(Polygon& in, Polygon& out, const Vec3& m, double offset) {
   for (int i = 0; i < in.n; ++i) {
     const Vec3 e = in.v[i];
     const double de = d[i];
-    if ((ds <= 0.0) != (de <= 0.0) && n < Polygon::kCapacity)
-      out.v[n++] = s + (e - s) * (ds / (ds - de));
-    if (de <= 0.0 && n < Polygon::kCapacity) out.v[n++] = e;
+    // Branch-free: both candidates are written at the end, and kept by counting them.
+    out.v[n] = s + (e - s) * (ds / (ds - de));
+    n += static_cast<int>(((ds <= 0.0) != (de <= 0.0)) & (n < Polygon::kCapacity));
+    out.v[n] = e;
+    n += static_cast<int>((de <= 0.0) & (n < Polygon::kCapacity));
     s = e;
     ds = de;
   }
@@ -123,40 +125,38 @@ const Polygon& clip_over(const Triangle& t, const Triangle& base, const Vec3& nb
   return buffers[cur];
 }
 
-// Area of a planar polygon counter-clockwise about the unit normal n, and area × centroid, by a
-// fan from its first corner (Bashein & Detmer, Graphics Gems IV, 1994).
-void polygon_moments(const Polygon& p, const Vec3& n, double& area, Vec3& moment) {
-  area = 0.0;
-  moment = {0.0, 0.0, 0.0};
-  for (int i = 1; i + 1 < p.n; ++i) {
-    const double a = 0.5 * dot(cross(p.v[i] - p.v[0], p.v[i + 1] - p.v[0]), n);
-    area += a;
-    moment += a * ((p.v[0] + p.v[i] + p.v[i + 1]) / 3.0);
-  }
-  if (!(area > 0.0)) area = 0.0, moment = {0.0, 0.0, 0.0};
-}
-
-// ∫ w dA and ∫ w x dA of a planar polygon (area measured about its unit normal n) for the linear
-// weight w(x) = range − dot(nb, x − origin), the penetration below `range` above the plane
-// (nb, origin). Exact for a linear weight on each fan triangle: ∫w = A (w0 + w1 + w2)/3 and
-// ∫w x = A/12 (Σ w_i x_i + (Σ w_i)(Σ x_i)) (the quadrature of a linear function times a linear
-// function over a triangle).
-void polygon_pressure(const Polygon& p, const Vec3& n, const Vec3& nb, const Vec3& origin,
-                      double range, double& pressure, Vec3& moment) {
-  pressure = 0.0;
-  moment = {0.0, 0.0, 0.0};
-  if (p.n < 3) return;
+// The integrals of a planar polygon counter-clockwise about its unit normal n: its area and
+// area × centroid, and ∫ w dA and ∫ w x dA for the linear weight w(x) = range − dot(nb, x −
+// origin), the penetration below `range` above the plane (nb, origin). One fan from the first
+// corner serves both (Bashein & Detmer, Graphics Gems IV, 1994), each triangle's area computed
+// once; the weighted ones are exact for a linear weight on each fan triangle: ∫w = A (w0 + w1 +
+// w2)/3 and ∫w x = A/12 (Σ w_i x_i + (Σ w_i)(Σ x_i)) (the quadrature of a linear function times a
+// linear function over a triangle).
+struct PolygonIntegrals {
+  double area = 0.0;
+  Vec3 moment{};
+  double pressure = 0.0;
+  Vec3 pressure_moment{};
+};
+PolygonIntegrals polygon_integrals(const Polygon& p, const Vec3& n, const Vec3& nb,
+                                   const Vec3& origin, double range) {
+  PolygonIntegrals r;
+  if (p.n < 3) return r;
   auto w = [&](const Vec3& x) { return std::max(0.0, range - dot(nb, x - origin)); };
   const double w0 = w(p.v[0]);
   for (int i = 1; i + 1 < p.n; ++i) {
     const double a = 0.5 * dot(cross(p.v[i] - p.v[0], p.v[i + 1] - p.v[0]), n);
+    r.area += a;
+    r.moment += a * ((p.v[0] + p.v[i] + p.v[i + 1]) / 3.0);
     const double w1 = w(p.v[i]), w2 = w(p.v[i + 1]);
     const double sw = w0 + w1 + w2;
-    pressure += a * sw / 3.0;
-    moment += (a / 12.0) *
-              (w0 * p.v[0] + w1 * p.v[i] + w2 * p.v[i + 1] + sw * (p.v[0] + p.v[i] + p.v[i + 1]));
+    r.pressure += a * sw / 3.0;
+    r.pressure_moment += (a / 12.0) * (w0 * p.v[0] + w1 * p.v[i] + w2 * p.v[i + 1] +
+                                       sw * (p.v[0] + p.v[i] + p.v[i + 1]));
   }
-  if (!(pressure > 0.0)) pressure = 0.0, moment = {0.0, 0.0, 0.0};
+  if (!(r.area > 0.0)) r.area = 0.0, r.moment = {0.0, 0.0, 0.0};
+  if (!(r.pressure > 0.0)) r.pressure = 0.0, r.pressure_moment = {0.0, 0.0, 0.0};
+  return r;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -285,18 +285,12 @@ void clip_element(Element& e, const Triangle& ta, const Triangle& tb, double ran
     region.min = cwise_min(region.min, pa.v[i]), region.max = cwise_max(region.max, pa.v[i]);
   for (int i = 0; i < pb.n; ++i)
     region.min = cwise_min(region.min, pb.v[i]), region.max = cwise_max(region.max, pb.v[i]);
-  double area_a = 0.0, area_b = 0.0;
-  Vec3 moment_a{}, moment_b{};
-  polygon_moments(pa, e.face_a, area_a, moment_a);
-  polygon_moments(pb, e.face_b, area_b, moment_b);
-  e.overlap_area = area_a + area_b;
-  e.overlap_moment = moment_a + moment_b;
-  double press_a = 0.0, press_b = 0.0;
-  Vec3 pmom_a{}, pmom_b{};
-  polygon_pressure(pa, e.face_a, e.face_b, tb.a, range, press_a, pmom_a);
-  polygon_pressure(pb, e.face_b, e.face_a, ta.a, range, press_b, pmom_b);
-  e.overlap_pressure = press_a + press_b;
-  e.overlap_pressure_moment = pmom_a + pmom_b;
+  const PolygonIntegrals ia = polygon_integrals(pa, e.face_a, e.face_b, tb.a, range);
+  const PolygonIntegrals ib = polygon_integrals(pb, e.face_b, e.face_a, ta.a, range);
+  e.overlap_area = ia.area + ib.area;
+  e.overlap_moment = ia.moment + ib.moment;
+  e.overlap_pressure = ia.pressure + ib.pressure;
+  e.overlap_pressure_moment = ia.pressure_moment + ib.pressure_moment;
   const double size = std::max(largest_extent(triangle_box(ta)), largest_extent(triangle_box(tb)));
   const double g = 0.5 * range + kRegionTolerance * size;
   e.region = {region.min - Vec3{g, g, g}, region.max + Vec3{g, g, g}};
@@ -1005,7 +999,14 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
         continue;
       }
     }
-    clip_element(e, ta, tb, range);
+    // The overlap polygons give the weight, which only faces turned towards each other carry
+    // (weigh_element, whatever the normal), and the region, which a convex pair reads only for
+    // deep elements without memory (fresh_overlap_normals: it groups by nothing else). So an
+    // element of a convex pair with neither is not clipped (8 % of the elements of the 1k
+    // granulate hopper); its fields stay zero, as clipping would leave its weight.
+    const bool may_weigh = -dot(e.face_a, e.face_b) > 0.0;
+    const bool votes = e.kind != ElementKind::separated && e.previous < 0;
+    if (may_weigh || votes || !params.convex_pair) clip_element(e, ta, tb, range);
   }
   if (s.elements.empty()) return;
 

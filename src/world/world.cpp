@@ -1045,6 +1045,7 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     ts.culled += mw.triangle_boxes.size() - kept;  // all of b's triangles but these
     ts.triangles.resize(kept);
     ts.tested += kept;
+    if (kept == 0) return;  // no element, so no patch (4 in 10 of the peers' sphere–mesh pairs)
     sphere_mesh(sa.position, radii[c.a], view(c.b), ts.triangles, params, ts.previous, ts.narrow,
                 ts.pair_out);
   } else {
