@@ -146,6 +146,9 @@ Result<BodyInertia> BodyInertia::checked(double mass, const Vec3& principal_mome
 
 double kinetic_energy(const BodyState& s, const BodyInertia& m) {
   assert(!m.is_obstacle());
+  // I = I·1 (every sphere): ½ I |ω|² in any frame, with no rotation to round.
+  if (m.is_isotropic())
+    return 0.5 * m.mass * norm2(s.velocity) + 0.5 * m.inertia.x * norm2(s.angular_velocity);
   const Vec3 w_body = rotate(conjugate(s.orientation), s.angular_velocity);
   return 0.5 * m.mass * norm2(s.velocity) + 0.5 * dot(w_body, cwise_mul(m.inertia, w_body));
 }

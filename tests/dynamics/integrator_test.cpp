@@ -262,6 +262,32 @@ TEST(Torque, AlongAPrincipalAxisSpinsUpLinearly) {
   }
 }
 
+TEST(KineticEnergy, IsTranslationalPlusRotationalInTheBodyFrameForAnyOrientation) {
+  // Closed form: T = ½ m |v|² + ½ Σ I_k (ω_b)_k², ω_b = Rᵀω. For a sphere (I = I·1) that is
+  // ½ m |v|² + ½ I |ω|² whatever the orientation (kinetic_energy skips the rotation there); for
+  // a body with three moments only the body frame gives it. Each is a handful of roundings of
+  // terms of one sign: 8 eps of the total.
+  BodyState s;
+  s.velocity = {0.3, -1.2, 0.5};
+  s.angular_velocity = {40.0, -7.0, 110.0};
+  s.orientation = normalized(Quat{0.3, -0.5, 0.7, 0.2});
+  const BodyInertia sphere =
+      BodyInertia::of(sphere_mass, {sphere_moment, sphere_moment, sphere_moment});
+  const double t_sphere =
+      0.5 * sphere_mass * norm2(s.velocity) + 0.5 * sphere_moment * norm2(s.angular_velocity);
+  EXPECT_NEAR(kinetic_energy(s, sphere), t_sphere, 8 * eps * t_sphere);
+  const Vec3 moments{1e-8, 2e-8, 2.5e-8};
+  const BodyInertia lamina = BodyInertia::of(sphere_mass, moments);
+  const Vec3 wb = body_omega(s);
+  const double t_lamina =
+      0.5 * sphere_mass * norm2(s.velocity) + 0.5 * dot(wb, cwise_mul(moments, wb));
+  EXPECT_NEAR(kinetic_energy(s, lamina), t_lamina, 8 * eps * t_lamina);
+  // The world-frame form is wrong for it (by 8 % here): the test tells the two apart.
+  const double world_form = 0.5 * sphere_mass * norm2(s.velocity) +
+                            0.5 * dot(s.angular_velocity, cwise_mul(moments, s.angular_velocity));
+  EXPECT_GT(std::fabs(world_form - t_lamina), 1e3 * 8 * eps * t_lamina);
+}
+
 // Max relative energy error of the real integrator over `periods` rotation periods.
 struct AsymmetricRun {
   double l_error = 0;     // max |L − L0| / |L0|
