@@ -990,7 +990,7 @@ TEST(MeshMesh, MinimumDistanceMatchesBruteForce) {
   // all pairs as candidates (shuffled, duplicated) give the same bits as the box-filtered ones.
   const double eps = 0.01;
   Random rng(3);
-  int in_range = 0, out_of_range = 0, overlapping = 0;
+  int in_range = 0, out_of_range = 0, overlapping = 0, one_patch = 0, with_area = 0;
   NarrowPhaseScratch scratch;
   for (int trial = 0; trial < 150; ++trial) {
     const auto [a, b] =
@@ -1018,7 +1018,10 @@ TEST(MeshMesh, MinimumDistanceMatchesBruteForce) {
       EXPECT_LE(dmin, 0.0) << trial;
       ++overlapping;
     }
-    // Both convex: one patch whatever the overlap, with the same least distance.
+    // Both convex: one patch whatever the overlap, with the same least distance; and where the
+    // general grouping makes one patch too, the very same patch bit for bit (a convex pair
+    // skips the overlap polygons of elements whose faces are not turned towards each other: they
+    // must carry nothing).
     std::vector<PatchGeometry> one;
     mesh_mesh(a.view(), b.view(), filtered, NarrowPhaseParams{eps, 0.5, true}, {}, scratch, one);
     ASSERT_EQ(one.size(), p.empty() ? 0u : 1u) << trial;
@@ -1026,6 +1029,11 @@ TEST(MeshMesh, MinimumDistanceMatchesBruteForce) {
       double dmin = 1e9;
       for (const PatchGeometry& g : p) dmin = std::min(dmin, g.distance);
       EXPECT_EQ(one[0].distance, dmin);
+    }
+    if (p.size() == 1) {
+      EXPECT_TRUE(same_bits(one[0], p[0])) << trial;
+      ++one_patch;
+      with_area += p[0].area > 0.0 ? 1 : 0;
     }
     // All pairs, shuffled and with duplicates, as candidates: the same bits.
     std::vector<TrianglePair> all;
@@ -1044,6 +1052,8 @@ TEST(MeshMesh, MinimumDistanceMatchesBruteForce) {
   EXPECT_GT(in_range, 40);
   EXPECT_GT(out_of_range, 10);
   EXPECT_GT(overlapping, 10);
+  EXPECT_GT(one_patch, 60);  // 108 of the 150 draws
+  EXPECT_GT(with_area, 60);
 }
 
 TEST(MeshMesh, KeepPairsWithinKeepsThePairsNearerThanTheLimitInOrder) {

@@ -28,7 +28,10 @@
 //     and their contact regions (polygons and closest points, grown by ε/2) touch. Weighted
 //     elements join by union–find when their normals agree within 60°; a weightless element
 //     (edge-on faces, pairs across a seam of a flat surface) is attached to its best weighted
-//     neighbour without bridging; the rest join with normal agreement.
+//     neighbour without bridging; the rest join with normal agreement. Between two convex bodies
+//     (convex_pair) all elements make one patch, so only step 2's vote reads regions there: an
+//     element of such a pair whose faces do not face each other (no weight under any normal) and
+//     that does not vote is not clipped.
 //  5. Patch: normal = normalised Σ w n, point = Σ w p / Σ w, distance = min d, area = Σ w; a
 //     patch without area (point or edge contacts only) uses weights ε − d and the closest points.
 //  6. Persistence: each patch continues at most one previous patch (normal and point agreement);
