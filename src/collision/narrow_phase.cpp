@@ -879,50 +879,67 @@ void pair_keys(std::span<const TrianglePair> pairs, std::vector<std::uint64_t>& 
   for (const TrianglePair& c : pairs) keys.push_back((static_cast<std::uint64_t>(c.a) << 32) | c.b);
 }
 
-// The pairs of `keys` ((a << 32) | b) whose triangle boxes are within `limit` of each other (all
-// of them when the meshes have no boxes), in s.batch_keys in the order of `keys`, measured by the
-// batched exact kernel: s.batch_distance and s.batch_flags, and with `points` s.batch_points.
-void measure_batch(const MeshView& mesh_a, const MeshView& mesh_b,
-                   std::span<const std::uint64_t> keys, double limit, bool points,
-                   NarrowPhaseScratch& s) {
+// Appends to `batch` the pairs of `keys` ((a << 32) | b) whose triangle boxes are within `limit`
+// of each other (all of them when the meshes have no boxes), in the order of `keys`, with their
+// triangles' coordinates.
+void append_near(const MeshView& mesh_a, const MeshView& mesh_b,
+                 std::span<const std::uint64_t> keys, double limit, TrianglePairBatch& batch) {
   const bool boxes = have_boxes(mesh_a) && have_boxes(mesh_b);
-  s.batch_keys.clear();
+  const std::size_t first = batch.keys.size();
   for (const std::uint64_t key : keys) {
     const auto a = static_cast<std::uint32_t>(key >> 32), b = static_cast<std::uint32_t>(key);
     if (boxes && box_gap(mesh_a.triangle_boxes[a], mesh_b.triangle_boxes[b]) > limit) continue;
-    s.batch_keys.push_back(key);
+    batch.keys.push_back(key);
   }
-  const std::size_t batch = s.batch_keys.size();
-  s.batch_a.resize(batch);
-  s.batch_b.resize(batch);
-  for (std::size_t i = 0; i < batch; ++i) {
-    const std::uint64_t key = s.batch_keys[i];
-    s.batch_a.set(i, mesh_a.triangle(static_cast<std::uint32_t>(key >> 32)));
-    s.batch_b.set(i, mesh_b.triangle(static_cast<std::uint32_t>(key)));
+  const std::size_t n = batch.keys.size();
+  batch.a.resize(n);
+  batch.b.resize(n);
+  for (std::size_t i = first; i < n; ++i) {
+    const std::uint64_t key = batch.keys[i];
+    batch.a.set(i, mesh_a.triangle(static_cast<std::uint32_t>(key >> 32)));
+    batch.b.set(i, mesh_b.triangle(static_cast<std::uint32_t>(key)));
   }
-  s.batch_distance.resize(batch);
-  s.batch_flags.resize(batch);
-  if (points) s.batch_points.resize(6 * batch);
-  triangle_distances(s.batch_a, s.batch_b, batch, s.batch_distance.data(), s.batch_flags.data(),
-                     points ? s.batch_points.data() : nullptr);
 }
 
 }  // namespace
+
+void measure_pairs(TrianglePairBatch& batch, bool points) {
+  const std::size_t n = batch.size();
+  batch.distance.resize(n);
+  batch.flags.resize(n);
+  if (points) batch.points.resize(6 * n);
+  triangle_distances(batch.a, batch.b, n, batch.distance.data(), batch.flags.data(),
+                     points ? batch.points.data() : nullptr);
+}
+
+std::size_t mesh_mesh_collect(const MeshView& mesh_a, const MeshView& mesh_b,
+                              std::span<const TrianglePair> candidates, double range,
+                              NarrowPhaseScratch& scratch, TrianglePairBatch& batch) {
+  // Candidates sorted and deduplicated: the result does not depend on the caller's order.
+  pair_keys(candidates, scratch.keys);
+  sorted_unique(scratch.keys);
+  const std::size_t first = batch.size();
+  append_near(mesh_a, mesh_b, scratch.keys, range, batch);
+  return first;
+}
 
 void keep_pairs_within(const MeshView& mesh_a, const MeshView& mesh_b,
                        std::vector<TrianglePair>& pairs, double limit, NarrowPhaseScratch& s,
                        std::vector<double>& distances) {
   pair_keys(pairs, s.keys);
-  measure_batch(mesh_a, mesh_b, s.keys, limit, false, s);
+  TrianglePairBatch& batch = s.batch;
+  batch.clear();
+  append_near(mesh_a, mesh_b, s.keys, limit, batch);
+  measure_pairs(batch, false);
   pairs.clear();
   distances.clear();
-  for (std::size_t i = 0; i < s.batch_keys.size(); ++i) {
+  for (std::size_t i = 0; i < batch.size(); ++i) {
     // Intersecting pairs (distance 0) stay whatever the limit, 0 too; a NaN (coordinates that
     // are not finite) keeps the pair.
-    if (!(s.batch_flags[i] & kPairIntersecting) && s.batch_distance[i] >= limit) continue;
-    const std::uint64_t key = s.batch_keys[i];
+    if (!(batch.flags[i] & kPairIntersecting) && batch.distance[i] >= limit) continue;
+    const std::uint64_t key = batch.keys[i];
     pairs.push_back({static_cast<std::uint32_t>(key >> 32), static_cast<std::uint32_t>(key)});
-    distances.push_back(s.batch_distance[i]);
+    distances.push_back(batch.distance[i]);
   }
 }
 
@@ -930,38 +947,42 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
                std::span<const TrianglePair> candidates, const NarrowPhaseParams& params,
                std::span<const PreviousPatch> previous, NarrowPhaseScratch& scratch,
                std::vector<PatchGeometry>& out) {
+  TrianglePairBatch& batch = scratch.batch;
+  batch.clear();
+  mesh_mesh_collect(mesh_a, mesh_b, candidates, params.range, scratch, batch);
+  measure_pairs(batch);
+  mesh_mesh_patches(mesh_a, mesh_b, batch, 0, batch.size(), params, previous, scratch, out);
+}
+
+void mesh_mesh_patches(const MeshView& mesh_a, const MeshView& mesh_b,
+                       const TrianglePairBatch& batch, std::size_t begin, std::size_t end,
+                       const NarrowPhaseParams& params, std::span<const PreviousPatch> previous,
+                       NarrowPhaseScratch& scratch, std::vector<PatchGeometry>& out) {
   NarrowPhaseScratch& s = scratch;
   const double range = params.range;
   const double slack =
       params.length_scale > 0.0 ? range + kDepthSlackFraction * params.length_scale : kInf;
-
-  // Candidates sorted and deduplicated: the result does not depend on the caller's order.
-  pair_keys(candidates, s.keys);
-  sorted_unique(s.keys);
 
   // The pairs that pass the box pre-test go through the batched exact kernel first
   // (triangle_batch.hpp): its distance is closest_points()'s bit for bit, which for separated
   // pairs is signed_closest_points()'s, so dropping the pairs it puts out of range drops exactly
   // the ones the full query below would drop; intersecting pairs (signed distance <= 0) always go
   // on. The full query then runs on the few pairs in range only.
-  measure_batch(mesh_a, mesh_b, s.keys, range, true, s);
-  const std::size_t batch = s.batch_keys.size();
-
   s.elements.clear();
-  for (std::size_t i = 0; i < batch; ++i) {
-    if (!(s.batch_flags[i] & kPairIntersecting) && !(s.batch_distance[i] < range)) continue;
-    const std::uint64_t key = s.batch_keys[i];
+  for (std::size_t i = begin; i < end; ++i) {
+    if (!(batch.flags[i] & kPairIntersecting) && !(batch.distance[i] < range)) continue;
+    const std::uint64_t key = batch.keys[i];
     const auto a = static_cast<std::uint32_t>(key >> 32), b = static_cast<std::uint32_t>(key);
     const Triangle ta = mesh_a.triangle(a), tb = mesh_b.triangle(b);
     // Apart: the kernel's distance and points are the reference's, and so is the normal
     // signed_closest_points() makes of them. Touching, intersecting or a gap below round-off
     // (no usable normal): the full signed query.
     SignedClosestPoints c;
-    const double* q = s.batch_points.data() + 6 * i;
-    const double kd = s.batch_distance[i];
+    const double* q = batch.points.data() + 6 * i;
+    const double kd = batch.distance[i];
     const Vec3 qa{q[0], q[1], q[2]}, qb{q[3], q[4], q[5]};
     const Vec3 kn = kd > 0.0 ? (qa - qb) / kd : Vec3{};
-    if (!(s.batch_flags[i] & kPairIntersecting) && kd > 0.0 && is_finite(kn))
+    if (!(batch.flags[i] & kPairIntersecting) && kd > 0.0 && is_finite(kn))
       c = {kd, kn, qa, qb, false};
     else
       c = signed_closest_points(ta, tb);

@@ -100,6 +100,19 @@ struct ThreadScratch {
   std::vector<PreviousPatch> previous;
   std::vector<PatchOut> out;
   std::vector<PatchGeometry> pair_out;
+  // Mesh pairs whose triangle pairs wait in `batch` for one kernel run over a chunk of
+  // candidates (narrow_phase): each with its slice, its parameters and its previous patches (from
+  // previous_pool), finished by finish_mesh_pairs.
+  struct PendingMeshPair {
+    std::uint32_t pair = 0;
+    std::size_t begin = 0, end = 0;
+    NarrowPhaseParams params;
+    std::uint32_t previous_begin = 0, previous_count = 0;
+    std::int32_t first_previous = 0;  // the pair's first patch in previous_contacts
+  };
+  TrianglePairBatch batch;
+  std::vector<PendingMeshPair> pending;
+  std::vector<PreviousPatch> previous_pool;
   // Slabs along a plane between two convex meshes (see separating_slabs): each triangle's
   // highest (body a) or lowest (body b) n·(x − origin), by triangle id.
   std::vector<double> vertex_height, slab_a, slab_b;
@@ -419,6 +432,7 @@ struct World::Impl {
   StepStatus integrate();
 
   void narrow_pair(std::uint32_t k, ThreadScratch& ts);
+  void finish_mesh_pairs(ThreadScratch& ts);
   Slabs separating_slabs(std::uint32_t k, double slack, ThreadScratch& ts);
   // Candidate triangles of a sphere near a fixed mesh, kept between steps (by candidate, keys in
   // plane_keys): the tree's hits for the sphere's query box grown by cache_slack, reused while
@@ -1249,13 +1263,47 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     }
     ts.tested += pairs.size();
     ts.culled += all_pairs - pairs.size();
-    if (!pairs.empty())
-      mesh_mesh(view(c.a), view(c.b), pairs, params, ts.previous, ts.narrow, ts.pair_out);
+    // The pair's triangle pairs wait for the kernel with the others of this chunk
+    // (finish_mesh_pairs); a pair none of whose boxes come within range has no patch.
+    if (pairs.empty()) return;
+    const std::size_t begin =
+        mesh_mesh_collect(view(c.a), view(c.b), pairs, eps, ts.narrow, ts.batch);
+    if (ts.batch.size() == begin) return;
+    ts.pending.push_back({k, begin, ts.batch.size(), params,
+                          static_cast<std::uint32_t>(ts.previous_pool.size()),
+                          static_cast<std::uint32_t>(ts.previous.size()), first_previous});
+    ts.previous_pool.insert(ts.previous_pool.end(), ts.previous.begin(), ts.previous.end());
+    return;
   }
   for (PatchGeometry& p : ts.pair_out) {
     if (p.previous >= 0) p.previous += first_previous;
     ts.out.push_back({k, p});
   }
+}
+
+// The mesh pairs of a chunk that narrow_pair left pending: their triangle pairs through the
+// kernel in one batch, then each pair's patches (the same bits as one kernel run per pair: its
+// lanes are independent), appended to ts.out with the pair's patch count.
+void World::Impl::finish_mesh_pairs(ThreadScratch& ts) {
+  if (ts.pending.empty()) return;
+  measure_pairs(ts.batch);
+  for (const ThreadScratch::PendingMeshPair& m : ts.pending) {
+    const Candidate c = candidates[m.pair];
+    ts.pair_out.clear();
+    mesh_mesh_patches(view(c.a), view(c.b), ts.batch, m.begin, m.end, m.params,
+                      std::span<const PreviousPatch>(ts.previous_pool.data() + m.previous_begin,
+                                                     m.previous_count),
+                      ts.narrow, ts.pair_out);
+    for (PatchGeometry& p : ts.pair_out) {
+      if (p.previous >= 0) p.previous += m.first_previous;
+      ts.out.push_back({m.pair, p});
+    }
+    patch_offsets[static_cast<std::size_t>(m.pair) + 1] =
+        static_cast<std::uint32_t>(ts.pair_out.size());
+  }
+  ts.pending.clear();
+  ts.previous_pool.clear();
+  ts.batch.clear();
 }
 
 void World::Impl::narrow_phase() {
@@ -1339,6 +1387,9 @@ void World::Impl::narrow_phase() {
         patch_offsets[static_cast<std::size_t>(k) + 1] =
             static_cast<std::uint32_t>(ts.out.size() - before);
       }
+      // A pending mesh pair's count above is 0; finishing the chunk's sets it. Each pair's
+      // patches stay together in ts.out, which is all the gather below needs.
+      finish_mesh_pairs(ts);
     }
   }
   stats.triangle_pairs_tested = stats.triangle_pairs_culled = stats.cached_queries = 0;

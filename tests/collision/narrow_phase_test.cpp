@@ -1056,6 +1056,44 @@ TEST(MeshMesh, MinimumDistanceMatchesBruteForce) {
   EXPECT_GT(with_area, 60);
 }
 
+TEST(MeshMesh, StagesOverOneSharedBatchGiveEachPairsPatchesBitForBit) {
+  // The world runs the kernel once over the triangle pairs of many body pairs
+  // (mesh_mesh_collect, measure_pairs, mesh_mesh_patches). Forty random granulate pairs, from
+  // apart to overlapping, collected into one batch: every body pair's patches are those of
+  // mesh_mesh() on it alone, bit for bit and in the same number (the kernel's lanes are
+  // independent, and a slice must be read at its own place in the batch).
+  const double eps = 0.01;
+  Random rng(11);
+  std::vector<BodyPair> bodies;
+  for (int i = 0; i < 40; ++i)
+    bodies.push_back(random_granulate_pair(rng, 500 + static_cast<std::uint64_t>(i),
+                                           600 + static_cast<std::uint64_t>(i), -0.3 * eps,
+                                           1.2 * eps));
+  NarrowPhaseScratch scratch;
+  TrianglePairBatch batch;
+  std::vector<std::array<std::size_t, 2>> slices;
+  for (const BodyPair& p : bodies) {
+    const std::size_t begin =
+        mesh_mesh_collect(p.a.view(), p.b.view(), box_pairs(p.a, p.b, eps), eps, scratch, batch);
+    slices.push_back({begin, batch.size()});
+  }
+  measure_pairs(batch);
+  int with_patches = 0;
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    const BodyPair& p = bodies[i];
+    const NarrowPhaseParams params{eps, 0.5, true};
+    std::vector<PatchGeometry> staged, alone;
+    mesh_mesh_patches(p.a.view(), p.b.view(), batch, slices[i][0], slices[i][1], params, {},
+                      scratch, staged);
+    mesh_mesh(p.a.view(), p.b.view(), box_pairs(p.a, p.b, eps), params, {}, scratch, alone);
+    ASSERT_EQ(staged.size(), alone.size()) << i;
+    for (std::size_t j = 0; j < alone.size(); ++j) EXPECT_TRUE(same_bits(staged[j], alone[j])) << i;
+    with_patches += alone.empty() ? 0 : 1;
+  }
+  EXPECT_GT(with_patches, 20);  // most of the forty touch
+  EXPECT_LT(with_patches, 40);  // and some do not
+}
+
 TEST(MeshMesh, KeepPairsWithinKeepsThePairsNearerThanTheLimitInOrder) {
   // The pair cache's filter. Random granulate pairs (20 triangles, radius 0.5) at random poses
   // and gaps from overlap to 3ε, every triangle pair as a candidate in a shuffled order: exactly

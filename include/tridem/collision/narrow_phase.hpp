@@ -194,6 +194,23 @@ struct MatchCandidate {
 }  // namespace narrow_phase_detail
 
 // Scratch memory reused between calls (no allocation in the step after warm-up). One per thread.
+// Triangle pairs of one or more body pairs, measured together by the vectorised exact kernel
+// (triangle_batch.hpp). A body pair's slice is sorted by (a, b), without duplicates, and holds
+// only the pairs whose triangle boxes lie within the range of each other.
+struct TrianglePairBatch {
+  std::vector<std::uint64_t> keys;  // (triangle of A << 32) | triangle of B
+  TriangleBatch a, b;               // their world coordinates
+  std::vector<double> distance;     // the kernel's, closest_points()'s bit for bit
+  std::vector<std::uint8_t> flags;  // kPairIntersecting, kPairResolvedExactly
+  std::vector<double> points;       // 6 per pair: the closest points on a and on b
+  std::size_t size() const { return keys.size(); }
+  void clear() {
+    keys.clear();
+    a.clear();
+    b.clear();
+  }
+};
+
 struct NarrowPhaseScratch {
   std::vector<std::uint64_t> keys;  // sorted candidates, then sorted (vertex, element) keys
   std::vector<narrow_phase_detail::Element> elements;
@@ -211,11 +228,7 @@ struct NarrowPhaseScratch {
   std::vector<std::int32_t> match;  // group -> previous patch or -1
   std::vector<std::uint8_t> previous_taken;
   // Mesh–mesh: the box-filtered candidate pairs as a batch for the vectorised exact kernel.
-  std::vector<std::uint64_t> batch_keys;
-  TriangleBatch batch_a, batch_b;
-  std::vector<double> batch_distance;
-  std::vector<std::uint8_t> batch_flags;
-  std::vector<double> batch_points;  // 6 per pair: the closest points on a and on b
+  TrianglePairBatch batch;
   // Sphere–mesh: candidates out of range by their plane, measured only if the side rule needs them.
   std::vector<narrow_phase_detail::FarTriangle> far_triangles;
 };
@@ -235,11 +248,29 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
                  const NarrowPhaseParams& params, std::span<const PreviousPatch> previous,
                  NarrowPhaseScratch& scratch, std::vector<PatchGeometry>& out);
 
-// Two meshes. Appends patches to `out`.
+// Two meshes. Appends patches to `out`. The three stages below, for one body pair.
 void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
                std::span<const TrianglePair> candidates, const NarrowPhaseParams& params,
                std::span<const PreviousPatch> previous, NarrowPhaseScratch& scratch,
                std::vector<PatchGeometry>& out);
+
+// mesh_mesh() in stages, so that the exact kernel runs once on the triangle pairs of many body
+// pairs (on the ~10 pairs of one body pair it runs mostly on padding lanes):
+//  1. mesh_mesh_collect appends the body pair's candidates — sorted, deduplicated, and only
+//     those whose triangle boxes lie within `range` of each other — to `batch`, and returns where
+//     its slice begins (it ends at batch.size() on return);
+//  2. measure_pairs measures every pair of the batch (with `points`, also the closest points);
+//  3. mesh_mesh_patches makes the body pair's patches from its slice [begin, end).
+// The patches are mesh_mesh()'s bit for bit however the slices share a batch: the kernel's
+// lanes are independent.
+std::size_t mesh_mesh_collect(const MeshView& mesh_a, const MeshView& mesh_b,
+                              std::span<const TrianglePair> candidates, double range,
+                              NarrowPhaseScratch& scratch, TrianglePairBatch& batch);
+void measure_pairs(TrianglePairBatch& batch, bool points = true);
+void mesh_mesh_patches(const MeshView& mesh_a, const MeshView& mesh_b,
+                       const TrianglePairBatch& batch, std::size_t begin, std::size_t end,
+                       const NarrowPhaseParams& params, std::span<const PreviousPatch> previous,
+                       NarrowPhaseScratch& scratch, std::vector<PatchGeometry>& out);
 
 // Two meshes: removes from `pairs` (keeping their order) the pairs that the exact kernel puts at
 // `limit` or farther apart without intersecting; every pair that mesh_mesh() with a range below
