@@ -193,7 +193,6 @@ struct MatchCandidate {
 
 }  // namespace narrow_phase_detail
 
-// Scratch memory reused between calls (no allocation in the step after warm-up). One per thread.
 // Triangle pairs of one or more body pairs, measured together by the vectorised exact kernel
 // (triangle_batch.hpp). A body pair's slice is sorted by (a, b), without duplicates, and holds
 // only the pairs whose triangle boxes lie within the range of each other.
@@ -211,6 +210,7 @@ struct TrianglePairBatch {
   }
 };
 
+// Scratch memory reused between calls (no allocation in the step after warm-up). One per thread.
 struct NarrowPhaseScratch {
   std::vector<std::uint64_t> keys;  // sorted candidates, then sorted (vertex, element) keys
   std::vector<narrow_phase_detail::Element> elements;
