@@ -95,7 +95,9 @@ bool clip(Polygon& __restrict in, Polygon& __restrict out, const Vec3& m, double
   for (int i = 0; i < in.n; ++i) {
     const Vec3 e = in.v[i];
     const double de = d[i];
-    // Branch-free: both candidates are written at the end, and kept by counting them.
+    // Branch-free: both candidates are written at the end, and kept by counting them. The
+    // crossing is divided out on every edge, also where ds = de (0/0 or x/0: IEEE flags and a
+    // NaN corner that is never counted; nothing here traps on them).
     out.v[n] = s + (e - s) * (ds / (ds - de));
     n += static_cast<int>(((ds <= 0.0) != (de <= 0.0)) & (n < Polygon::kCapacity));
     out.v[n] = e;
@@ -959,6 +961,7 @@ void mesh_mesh_patches(const MeshView& mesh_a, const MeshView& mesh_b,
                        const NarrowPhaseParams& params, std::span<const PreviousPatch> previous,
                        NarrowPhaseScratch& scratch, std::vector<PatchGeometry>& out) {
   NarrowPhaseScratch& s = scratch;
+  assert(end <= batch.size() && batch.points.size() >= 6 * end && "measured with points");
   const double range = params.range;
   const double slack =
       params.length_scale > 0.0 ? range + kDepthSlackFraction * params.length_scale : kInf;

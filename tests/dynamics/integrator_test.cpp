@@ -264,9 +264,9 @@ TEST(Torque, AlongAPrincipalAxisSpinsUpLinearly) {
 
 TEST(KineticEnergy, IsTranslationalPlusRotationalInTheBodyFrameForAnyOrientation) {
   // Closed form: T = ½ m |v|² + ½ Σ I_k (ω_b)_k², ω_b = Rᵀω. For a sphere (I = I·1) that is
-  // ½ m |v|² + ½ I |ω|² whatever the orientation (kinetic_energy skips the rotation there); for
-  // a body with three moments only the body frame gives it. Each is a handful of roundings of
-  // terms of one sign: 8 eps of the total.
+  // ½ m |v|² + ½ I |ω|² whatever the orientation, and kinetic_energy evaluates exactly that
+  // expression (no rotation to round: the same bits); for a body with three moments only the
+  // body frame gives it, to a handful of roundings of terms of one sign: 8 eps of the total.
   BodyState s;
   s.velocity = {0.3, -1.2, 0.5};
   s.angular_velocity = {40.0, -7.0, 110.0};
@@ -275,7 +275,7 @@ TEST(KineticEnergy, IsTranslationalPlusRotationalInTheBodyFrameForAnyOrientation
       BodyInertia::of(sphere_mass, {sphere_moment, sphere_moment, sphere_moment});
   const double t_sphere =
       0.5 * sphere_mass * norm2(s.velocity) + 0.5 * sphere_moment * norm2(s.angular_velocity);
-  EXPECT_NEAR(kinetic_energy(s, sphere), t_sphere, 8 * eps * t_sphere);
+  EXPECT_EQ(kinetic_energy(s, sphere), t_sphere);
   const Vec3 moments{1e-8, 2e-8, 2.5e-8};
   const BodyInertia lamina = BodyInertia::of(sphere_mass, moments);
   const Vec3 wb = body_omega(s);

@@ -194,8 +194,8 @@ struct MatchCandidate {
 }  // namespace narrow_phase_detail
 
 // Triangle pairs of one or more body pairs, measured together by the vectorised exact kernel
-// (triangle_batch.hpp). A body pair's slice is sorted by (a, b), without duplicates, and holds
-// only the pairs whose triangle boxes lie within the range of each other.
+// (triangle_batch.hpp). A slice that mesh_mesh_collect appends is sorted by (a, b), without
+// duplicates, and holds only the pairs whose triangle boxes lie within the range of each other.
 struct TrianglePairBatch {
   std::vector<std::uint64_t> keys;  // (triangle of A << 32) | triangle of B
   TriangleBatch a, b;               // their world coordinates
@@ -255,12 +255,13 @@ void mesh_mesh(const MeshView& mesh_a, const MeshView& mesh_b,
                std::vector<PatchGeometry>& out);
 
 // mesh_mesh() in stages, so that the exact kernel runs once on the triangle pairs of many body
-// pairs (on the ~10 pairs of one body pair it runs mostly on padding lanes):
+// pairs (the ~10 pairs of one body pair take 1.64 chunks of 8 lanes, a quarter of them padding):
 //  1. mesh_mesh_collect appends the body pair's candidates — sorted, deduplicated, and only
 //     those whose triangle boxes lie within `range` of each other — to `batch`, and returns where
 //     its slice begins (it ends at batch.size() on return);
 //  2. measure_pairs measures every pair of the batch (with `points`, also the closest points);
-//  3. mesh_mesh_patches makes the body pair's patches from its slice [begin, end).
+//  3. mesh_mesh_patches makes the body pair's patches from its slice [begin, end), which must
+//     have been measured with points.
 // The patches are mesh_mesh()'s bit for bit however the slices share a batch: the kernel's
 // lanes are independent.
 std::size_t mesh_mesh_collect(const MeshView& mesh_a, const MeshView& mesh_b,
