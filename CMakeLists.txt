@@ -129,6 +129,11 @@ target_link_libraries(tridem INTERFACE tridem_math tridem_geometry tridem_io tri
                                        tridem_contact tridem_dynamics tridem_world tridem_output
                                        tridem_scene)
 add_library(tridem::tridem ALIAS tridem)
+# Libraries built with the sanitizers need their runtimes in whatever links them, inside this
+# project (add_link_options) and outside it (the installed tridem::tridem carries the option).
+if(TRIDEM_SANITIZE)
+  target_link_options(tridem INTERFACE -fsanitize=address,undefined)
+endif()
 
 if(TRIDEM_BUILD_APPS)
   add_subdirectory(apps)

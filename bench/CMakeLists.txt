@@ -35,4 +35,7 @@ if(TRIDEM_BUILD_TESTS)
                    $<TARGET_FILE:hopper_bench> $<TARGET_FILE:memory_bench> ${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/smoke_work $<TARGET_FILE:cores_probe>)
   set_tests_properties(bench.smoke PROPERTIES TIMEOUT 600)
+  if(TRIDEM_SANITIZE)
+    set_tests_properties(bench.smoke PROPERTIES ENVIRONMENT "TRIDEM_SANITIZED=1")
+  endif()
 endif()

@@ -86,6 +86,21 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "memory_bench: N >= 1 and triangles >= 4 expected\n");
     return 1;
   }
+  // A sanitizer's allocator replaces glibc's, whose counters then stay put: say so rather than
+  // print zeros.
+  {
+    const double before = heap_bytes();
+    void* volatile block = std::malloc(std::size_t{1} << 20);
+    const double grown = heap_bytes() - before;
+    std::free(block);
+    if (!(grown >= 1 << 20)) {
+      std::fprintf(stderr,
+                   "memory_bench: glibc's heap counters (mallinfo2) do not see this build's "
+                   "allocations (a sanitizer's allocator?); measure with a build without "
+                   "TRIDEM_SANITIZE\n");
+      return 2;
+    }
+  }
   std::printf("heap per body after one step, %d bodies:\n", n);
   std::printf("  sphere                          %8.0f bytes\n",
               bytes_per_body(Kind::sphere, n, 0));

@@ -60,11 +60,16 @@ bad = run(hopper_bench, os.path.join(work, "missing.toml"))
 check(bad.returncode != 0 and "missing.toml" in bad.stderr, "a missing scenario is named")
 
 mem = run(memory_bench, "300", "20")
-check(mem.returncode == 0, f"memory_bench runs: {mem.stderr}")
-sizes = [float(x) for x in re.findall(r"(\d+) bytes", mem.stdout)]
-check(len(sizes) == 3 and all(s > 0 for s in sizes), f"three positive sizes: {mem.stdout}")
-if len(sizes) == 3:
-    check(sizes[1] < sizes[2], "a copy of a shared shape costs less than a shape of its own")
+if os.environ.get("TRIDEM_SANITIZED") == "1":
+    # A sanitizer's allocator hides the heap from glibc's counters: memory_bench must say so.
+    check(mem.returncode == 2 and "do not see this build's allocations" in mem.stderr,
+          f"memory_bench refuses to measure under a sanitizer: {mem.returncode} {mem.stderr}")
+else:
+    check(mem.returncode == 0, f"memory_bench runs: {mem.stderr}")
+    sizes = [float(x) for x in re.findall(r"(\d+) bytes", mem.stdout)]
+    check(len(sizes) == 3 and all(s > 0 for s in sizes), f"three positive sizes: {mem.stdout}")
+    if len(sizes) == 3:
+        check(sizes[1] < sizes[2], "a copy of a shared shape costs less than a shape of its own")
 bad = run(memory_bench, "0")
 check(bad.returncode != 0, "memory_bench refuses N = 0")
 
