@@ -225,11 +225,21 @@ double directional_separation(const Triangle& a, const Triangle& b, const Vec3& 
   return -s;
 }
 
+// Are the element's faces turned towards each other (n_a·n_b < 0)? Without it the element carries
+// no weight under any normal.
+bool faces_turned_towards(const Element& e) { return -dot(e.face_a, e.face_b) > 0.0; }
+
 // Do the element's faces face each other across the normal n (n_a·n < 0 < n_b·n, n_a·n_b < 0)?
 // Only such a pair carries weight (weigh_element) and may deepen its patch through memory
 // (may_continue).
 bool faces_meet_along(const Element& e, const Vec3& n) {
-  return dot(e.face_a, n) < 0.0 && dot(e.face_b, n) > 0.0 && -dot(e.face_a, e.face_b) > 0.0;
+  return dot(e.face_a, n) < 0.0 && dot(e.face_b, n) > 0.0 && faces_turned_towards(e);
+}
+
+// A deep element (intersecting, or wholly behind a face) without a remembered normal: it votes
+// for an axis in fresh_overlap_normals.
+bool deep_without_memory(const Element& e) {
+  return e.kind != ElementKind::separated && e.previous < 0;
 }
 
 // A deep element takes the remembered normal along which it separates most (the separating-axis
@@ -412,9 +422,7 @@ void collect_groups(NarrowPhaseScratch& s, std::uint32_t n, RootOf&& root_of) {
 bool fresh_overlap_normals(NarrowPhaseScratch& s, const MeshView& mesh_a, const MeshView& mesh_b,
                            double range) {
   const auto n = static_cast<std::uint32_t>(s.elements.size());
-  auto deep = [&](std::uint32_t i) {
-    return s.elements[i].kind != ElementKind::separated && s.elements[i].previous < 0;
-  };
+  auto deep = [&](std::uint32_t i) { return deep_without_memory(s.elements[i]); };
   bool any = false;
   for (std::uint32_t i = 0; i < n; ++i) any |= deep(i);
   if (!any) return false;
@@ -1028,9 +1036,8 @@ void mesh_mesh_patches(const MeshView& mesh_a, const MeshView& mesh_b,
     // deep elements without memory (fresh_overlap_normals: it groups by nothing else). So an
     // element of a convex pair with neither is not clipped (8 % of the elements of the 1k
     // granulate hopper); its fields stay zero, as clipping would leave its weight.
-    const bool may_weigh = -dot(e.face_a, e.face_b) > 0.0;
-    const bool votes = e.kind != ElementKind::separated && e.previous < 0;
-    if (may_weigh || votes || !params.convex_pair) clip_element(e, ta, tb, range);
+    if (faces_turned_towards(e) || deep_without_memory(e) || !params.convex_pair)
+      clip_element(e, ta, tb, range);
   }
   if (s.elements.empty()) return;
 
@@ -1046,9 +1053,7 @@ void mesh_mesh_patches(const MeshView& mesh_a, const MeshView& mesh_b,
   };
   // The (vertex, element) keys serve the grouping of a pair that is not convex and the vote of
   // deep elements without memory (fresh_overlap_normals); a convex pair without those needs none.
-  const bool fresh_deep = std::any_of(s.elements.begin(), s.elements.end(), [](const Element& e) {
-    return e.kind != ElementKind::separated && e.previous < 0;
-  });
+  const bool fresh_deep = std::any_of(s.elements.begin(), s.elements.end(), deep_without_memory);
   if (!params.convex_pair || fresh_deep) vertex_keys();
   if (fresh_overlap_normals(s, mesh_a, mesh_b, range)) {
     std::erase_if(s.elements, [](const Element& e) { return e.previous == -2; });
