@@ -429,10 +429,21 @@ struct World::Impl {
   // Body i's total contact force and torque of the last step: the exact fixed-point sums over
   // its gather entries (zero before the first step).
   void gather(std::size_t i, Vec3& force, Vec3& torque) const;
+  // The same for any body: a free body's as the force stage kept them, an obstacle's gathered
+  // on request.
+  void totals(BodyId id, Vec3& force, Vec3& torque) const {
+    if (motions[id] == Motion::free) {
+      force = forces[id];
+      torque = torques[id];
+    } else {
+      gather(id, force, torque);
+    }
+  }
   StepStatus integrate();
 
   void narrow_pair(std::uint32_t k, ThreadScratch& ts);
   void finish_mesh_pairs(ThreadScratch& ts);
+  void append_patches(ThreadScratch& ts, std::uint32_t k, std::int32_t first_previous);
   Slabs separating_slabs(std::uint32_t k, double slack, ThreadScratch& ts);
   // Candidate triangles of a sphere near a fixed mesh, kept between steps (by candidate, keys in
   // plane_keys): the tree's hits for the sphere's query box grown by cache_slack, reused while
@@ -1275,6 +1286,12 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     ts.previous_pool.insert(ts.previous_pool.end(), ts.previous.begin(), ts.previous.end());
     return;
   }
+  append_patches(ts, k, first_previous);
+}
+
+// Candidate k's patches in ts.pair_out onto ts.out, their previous patch counted in
+// previous_contacts (from the pair's first one there).
+void World::Impl::append_patches(ThreadScratch& ts, std::uint32_t k, std::int32_t first_previous) {
   for (PatchGeometry& p : ts.pair_out) {
     if (p.previous >= 0) p.previous += first_previous;
     ts.out.push_back({k, p});
@@ -1294,10 +1311,7 @@ void World::Impl::finish_mesh_pairs(ThreadScratch& ts) {
                       std::span<const PreviousPatch>(ts.previous_pool.data() + m.previous_begin,
                                                      m.previous_count),
                       ts.narrow, ts.pair_out);
-    for (PatchGeometry& p : ts.pair_out) {
-      if (p.previous >= 0) p.previous += m.first_previous;
-      ts.out.push_back({m.pair, p});
-    }
+    append_patches(ts, m.pair, m.first_previous);
     patch_offsets[static_cast<std::size_t>(m.pair) + 1] =
         static_cast<std::uint32_t>(ts.pair_out.size());
   }
@@ -1758,15 +1772,13 @@ std::vector<Vec3> World::world_vertices(BodyId id) const {
   return out;
 }
 Vec3 World::force(BodyId id) const {
-  if (impl_->motions[id] == Motion::free) return impl_->forces[id];
   Vec3 f, t;
-  impl_->gather(id, f, t);  // an obstacle's sums are made on request
+  impl_->totals(id, f, t);
   return f;
 }
 Vec3 World::torque(BodyId id) const {
-  if (impl_->motions[id] == Motion::free) return impl_->torques[id];
   Vec3 f, t;
-  impl_->gather(id, f, t);
+  impl_->totals(id, f, t);
   return t;
 }
 const std::vector<Contact>& World::contacts() const { return impl_->contacts; }
