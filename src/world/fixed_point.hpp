@@ -59,7 +59,29 @@ class FixedSum {
   }
   double value() const {
     if (non_finite_) return std::numeric_limits<double>::quiet_NaN();
-    return static_cast<double>(sum_) / scale;
+    return to_double(sum_) / scale;
+  }
+  // static_cast<double>(v), rounded to nearest even the same way, without libgcc's generic
+  // __floattidf (4 % of the peers' sphere hopper: six per body and step). Below 2^63 in
+  // magnitude it is one hardware conversion of the int64. Above, the magnitude u has L > 63
+  // bits: u >> (L − 63) keeps its 63 leading bits, ten more than a double's 53, and the bits
+  // shifted out are ORed into the lowest kept one. Rounding that 63-bit integer to 53 bits
+  // rounds u: the guard bit (the highest dropped one) is the same, and whether anything below
+  // it is set is the same, so ties and their evenness are decided alike. Scaling back by
+  // 2^(L − 63) is an exact multiplication (L ≤ 128, far from overflow).
+  static double to_double(int128 v) {
+    if (v >= -(int128{1} << 63) && v < (int128{1} << 63))
+      return static_cast<double>(static_cast<std::int64_t>(v));
+    __extension__ using uint128 = unsigned __int128;
+    const bool negative = v < 0;
+    const uint128 u = negative ? uint128{0} - static_cast<uint128>(v) : static_cast<uint128>(v);
+    const auto high = static_cast<std::uint64_t>(u >> 64);
+    const int shift = 65 - std::countl_zero(high);  // L − 63, with L = 128 − clz(u) > 64
+    const bool sticky = (u & ((uint128{1} << shift) - 1)) != 0;
+    const auto kept = static_cast<std::int64_t>(static_cast<std::uint64_t>(u >> shift) | sticky);
+    const auto power = std::bit_cast<double>(static_cast<std::uint64_t>(1023 + shift) << 52);
+    const double magnitude = static_cast<double>(kept) * power;  // 2^shift: exact
+    return negative ? -magnitude : magnitude;
   }
 
  private:

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <vector>
 
@@ -37,6 +38,51 @@ TEST(FixedPoint, FastConversionIsTheExactTruncation) {
   int wrong = 0;
   for (const double x : xs) wrong += FixedSum::to_fixed(x) != plain(x) ? 1 : 0;
   EXPECT_EQ(wrong, 0);
+}
+
+TEST(FixedPoint, FastValueIsTheHardwareRoundingOfTheSum) {
+  // to_double against the compiler's own int128 -> double conversion (libgcc's, round to nearest
+  // even): every bit length from 0 to 127, both signs, with random low bits, and the cases where
+  // the rounding turns on the bits below the kept 63: exact ties with an even and an odd last
+  // kept bit, a tie plus one bit far below it (sticky), a run of ones that carries into a new
+  // power of two, and the edges of the int64 fast path.
+  std::vector<int128> vs = {0,
+                            1,
+                            -1,
+                            (int128{1} << 63) - 1,
+                            -(int128{1} << 63),
+                            int128{1} << 63,
+                            -(int128{1} << 63) - 1,
+                            ~(int128{1} << 127)};
+  Random rng(5);
+  auto random_bits = [&] {
+    const auto hi = static_cast<std::uint64_t>(rng.uniform(0.0, 0x1.0p64));
+    const auto lo = static_cast<std::uint64_t>(rng.uniform(0.0, 0x1.0p64));
+    return (static_cast<unsigned __int128>(hi) << 64) | lo;
+  };
+  for (int length = 1; length < 127; ++length) {
+    const auto top = static_cast<unsigned __int128>(1) << length;
+    for (int k = 0; k < 400; ++k) vs.push_back(static_cast<int128>(top | (random_bits() % top)));
+    if (length >= 54) {
+      // 53 significant bits, then the guard bit: ties, ties + sticky, all ones.
+      const int below = length - 53;  // bits below the 53 kept ones
+      const auto half = static_cast<unsigned __int128>(1) << (below - 1);
+      for (const unsigned __int128 last : {0, 1}) {
+        const auto base = top | (last << below);
+        vs.push_back(static_cast<int128>(base | half));
+        vs.push_back(static_cast<int128>(base | half | 1));
+        vs.push_back(static_cast<int128>(base | (half - 1)));
+      }
+      vs.push_back(static_cast<int128>((top << 1) - 1));
+    }
+  }
+  for (const int128 v : std::vector<int128>(vs)) vs.push_back(-v);
+  int wrong = 0;
+  for (const int128 v : vs) {
+    const double fast = FixedSum::to_double(v), reference = static_cast<double>(v);
+    wrong += std::bit_cast<std::uint64_t>(fast) != std::bit_cast<std::uint64_t>(reference);
+  }
+  EXPECT_EQ(wrong, 0) << "of " << vs.size();
 }
 
 TEST(FixedPoint, SumsAreExactAndOrderIndependent) {
