@@ -641,6 +641,13 @@ bool sphere_sphere(const Vec3& centre_a, double radius_a, const Vec3& centre_b, 
   // antisymmetric under the swap (a − b = −(b − a) in IEEE arithmetic; R_A + R_B = R_B + R_A;
   // (−n)·(−s) = n·s) and exactly equivariant under x -> −x (rounding is sign-symmetric).
   const Vec3 delta = centre_a - centre_b;
+  // Most Verlet-list pairs are apart: the squared distance rejects them before the square root.
+  // Beyond a reach 1e-12 larger than R_A + R_B + range, the square (within 3 eps of |Δ|²), the
+  // root (within eps) and the sums (within eps of R_A + R_B) put d at or above the range by a
+  // margin a billion times their round-off, so only pairs the test below rejects are rejected
+  // here (a NaN fails this comparison and goes on to it). Symmetric in A and B, and in x -> −x.
+  const double reach = (radius_a + radius_b + range) * (1.0 + 1e-12);
+  if (dot(delta, delta) > reach * reach) return false;
   const double length = norm(delta);
   const double d = length - (radius_a + radius_b);
   if (!(d < range)) return false;

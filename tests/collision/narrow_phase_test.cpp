@@ -277,6 +277,31 @@ TEST(SphereSphere, SwapIsExactlyAntisymmetricAndMirrorIsExact) {
   }
 }
 
+TEST(SphereSphere, SquaredDistanceRejectsOnlyPairsOutOfRange) {
+  // The early rejection by |Δ|² must keep every pair that |Δ| − (R_A + R_B) < range keeps. Pairs
+  // at the edge of the range, from 1e-9 inside to 1e-9 outside it relative to the reach (and
+  // within a few ulps of it), with ε = 0 and ε > 0, at coordinates of 1 and 1e3: the decision
+  // equals the direct formula's on every one, and both sides of the edge occur.
+  Random rng(8);
+  int kept = 0, dropped = 0, wrong = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const double scale = i % 2 ? 1.0 : 1e3;
+    const Vec3 ca = scale * Vec3{rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)};
+    const double ra = rng.uniform(0.01, 1), rb = rng.uniform(0.01, 1);
+    const double range = i % 3 ? 0.0 : rng.uniform(0.0, 0.1) * (ra + rb);
+    const double relative = i % 5 ? rng.uniform(-1e-9, 1e-9) : rng.uniform(-8, 8) * 1e-16;
+    const Vec3 cb = ca + rng.unit_vector() * ((ra + rb + range) * (1.0 + relative));
+    const bool direct = norm(ca - cb) - (ra + rb) < range;
+    PatchGeometry p;
+    const bool hit = sphere_sphere(ca, ra, cb, rb, range, p);
+    wrong += hit != direct;
+    (hit ? kept : dropped) += 1;
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(kept, 10000);
+  EXPECT_GT(dropped, 10000);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Sphere–mesh.
 
