@@ -34,6 +34,9 @@ constexpr double kTieTolerance = 1e-12;
 constexpr double kRegionTolerance = 1e-9;
 constexpr double kDepthSlackFraction = 0.1;  // of NarrowPhaseParams::length_scale
 constexpr std::uint32_t kNone = 0xffffffffu;
+// Up to this many vertices in a pair's two meshes, their (vertex, element) keys are sorted by
+// counting (a 2 kB table), else by std::sort.
+constexpr std::size_t kCountingSortBuckets = 512;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 Vec3 unit_normal(const Triangle& t) { return normalized(area_normal(t)); }
@@ -1049,14 +1052,37 @@ void mesh_mesh_patches(const MeshView& mesh_a, const MeshView& mesh_b,
   if (s.elements.empty()) return;
 
   auto vertex_keys = [&] {
+    const auto n = static_cast<std::uint32_t>(s.elements.size());
+    const std::size_t va = mesh_a.vertices.size(), buckets = va + mesh_b.vertices.size();
     s.keys.clear();
-    for (std::uint32_t i = 0; i < s.elements.size(); ++i) {
-      for (const std::uint32_t v : mesh_a.triangles[s.elements[i].ta])
-        s.keys.push_back(vertex_key(0, v, i));
-      for (const std::uint32_t v : mesh_b.triangles[s.elements[i].tb])
-        s.keys.push_back(vertex_key(1, v, i));
+    if (buckets > kCountingSortBuckets) {
+      for (std::uint32_t i = 0; i < n; ++i) {
+        for (const std::uint32_t v : mesh_a.triangles[s.elements[i].ta])
+          s.keys.push_back(vertex_key(0, v, i));
+        for (const std::uint32_t v : mesh_b.triangles[s.elements[i].tb])
+          s.keys.push_back(vertex_key(1, v, i));
+      }
+      std::sort(s.keys.begin(), s.keys.end());
+      return;
     }
-    std::sort(s.keys.begin(), s.keys.end());
+    // Few vertices (two granulates): a counting sort by (side, vertex), A's vertices first, is
+    // the sorted order: each bucket is filled in ascending element order, and keys within a
+    // bucket differ only in the element. A std::sort of the ~60 keys was 3 % of the 1k granulate
+    // hopper's step.
+    s.vertex_starts.assign(buckets + 1, 0);
+    for (std::uint32_t i = 0; i < n; ++i) {
+      for (const std::uint32_t v : mesh_a.triangles[s.elements[i].ta]) ++s.vertex_starts[v + 1];
+      for (const std::uint32_t v : mesh_b.triangles[s.elements[i].tb])
+        ++s.vertex_starts[va + v + 1];
+    }
+    for (std::size_t b = 0; b < buckets; ++b) s.vertex_starts[b + 1] += s.vertex_starts[b];
+    s.keys.resize(6 * static_cast<std::size_t>(n));
+    for (std::uint32_t i = 0; i < n; ++i) {
+      for (const std::uint32_t v : mesh_a.triangles[s.elements[i].ta])
+        s.keys[s.vertex_starts[v]++] = vertex_key(0, v, i);
+      for (const std::uint32_t v : mesh_b.triangles[s.elements[i].tb])
+        s.keys[s.vertex_starts[va + v]++] = vertex_key(1, v, i);
+    }
   };
   // The (vertex, element) keys serve the grouping of a pair that is not convex and the vote of
   // deep elements without memory (fresh_overlap_normals); a convex pair without those needs none.

@@ -1119,6 +1119,79 @@ TEST(MeshMesh, StagesOverOneSharedBatchGiveEachPairsPatchesBitForBit) {
   EXPECT_LT(with_patches, 40);  // and some do not
 }
 
+TEST(MeshMesh, VertexKeysSortedByCountingOrBySortGiveTheSamePatches) {
+  // The grouping reads the (vertex, element) keys of a pair in sorted order. Up to 512 vertices
+  // in the two meshes they are sorted by counting, above by std::sort. The same pairs with their
+  // vertex lists padded by 600 unused vertices take the other path: the patches must be the same
+  // bit for bit. The pairs: the upright L on both feet and granulates wedged in its corner (two
+  // patches each, which the grouping by shared vertices separates), the L flat on its face and
+  // cubes on a floor (one patch each, which it joins), and random granulate pairs not treated as
+  // convex, from apart to overlapping by 2ε (fresh deep elements vote).
+  const double eps = kEps;
+  std::vector<std::pair<Body, Body>> pairs;
+  {
+    TriangleMesh m = l_prism_upright();
+    const double s = std::sqrt(0.5);
+    for (Vec3& v : m.vertices) v = {-s * v.x + s * v.z, v.y + 0.5, -s * v.x + -s * v.z};
+    Body l(std::move(m));
+    translate(l.mesh, {0, 0, 0.4 * eps - l.min_coordinate(2)});
+    l.update();
+    pairs.emplace_back(std::move(l), coarse_floor());
+  }
+  {
+    TriangleMesh m = l_prism();  // lying flat on its L face: one patch over both arms
+    translate(m, {-1.5, -1.5, 0.4 * eps});
+    pairs.emplace_back(Body(std::move(m)), coarse_floor());
+  }
+  for (const int divisions : {1, 3})
+    pairs.emplace_back(cube_on_floor(divisions, 0.3, 0.2, -0.1, 0.4 * eps), coarse_floor());
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    GranulateParams gp;
+    gp.radius = 0.3;
+    gp.seed = seed;
+    TriangleMesh m = *make_granulate(gp);
+    Random rng(seed);
+    transform(m, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
+    Body g(std::move(m));
+    translate(g.mesh,
+              {1 + 0.6 * eps - g.min_coordinate(0), -0.5, 1 + 0.4 * eps - g.min_coordinate(2)});
+    g.update();
+    pairs.emplace_back(std::move(g), Body(l_prism_upright()));
+  }
+  Random rng(12);
+  for (int trial = 0; trial < 60; ++trial) {
+    auto [a, b] =
+        random_granulate_pair(rng, 700 + static_cast<std::uint64_t>(trial),
+                              800 + static_cast<std::uint64_t>(trial), -2.0 * eps, 1.2 * eps);
+    pairs.emplace_back(std::move(a), std::move(b));
+  }
+  NarrowPhaseScratch scratch;
+  int with_patches = 0, two_patches = 0;
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    const Body &a = pairs[i].first, &b = pairs[i].second;
+    auto padded = [](const Body& body) {
+      std::vector<Vec3> v = body.mesh.vertices;
+      v.resize(v.size() + 600, v[0]);
+      return v;
+    };
+    const std::vector<Vec3> va = padded(a), vb = padded(b);
+    const MeshView wide_a{va, a.mesh.triangles, a.boxes}, wide_b{vb, b.mesh.triangles, b.boxes};
+    ASSERT_LE(a.mesh.vertices.size() + b.mesh.vertices.size(), 512u);
+    const NarrowPhaseParams params{eps, 0.5, false};
+    std::vector<PatchGeometry> counted, sorted;
+    const auto candidates = box_pairs(a, b, eps);
+    mesh_mesh(a.view(), b.view(), candidates, params, {}, scratch, counted);
+    mesh_mesh(wide_a, wide_b, candidates, params, {}, scratch, sorted);
+    ASSERT_EQ(counted.size(), sorted.size()) << i;
+    for (std::size_t j = 0; j < sorted.size(); ++j)
+      EXPECT_TRUE(same_bits(counted[j], sorted[j])) << i;
+    with_patches += counted.empty() ? 0 : 1;
+    two_patches += counted.size() == 2 ? 1 : 0;
+  }
+  EXPECT_GE(two_patches, 6);  // the L's feet and the five wedged granulates
+  EXPECT_GT(with_patches, 40);
+}
+
 TEST(MeshMesh, KeepPairsWithinKeepsThePairsNearerThanTheLimitInOrder) {
   // The pair cache's filter. Random granulate pairs (20 triangles, radius 0.5) at random poses
   // and gaps from overlap to 3ε, every triangle pair as a candidate in a shuffled order: exactly

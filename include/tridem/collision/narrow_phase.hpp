@@ -227,6 +227,7 @@ struct NarrowPhaseScratch {
   std::vector<narrow_phase_detail::MatchCandidate> match_candidates;
   std::vector<std::int32_t> match;  // group -> previous patch or -1
   std::vector<std::uint8_t> previous_taken;
+  std::vector<std::uint32_t> vertex_starts;  // counting sort of the (vertex, element) keys
   // Mesh–mesh: the box-filtered candidate pairs as a batch for the vectorised exact kernel.
   TrianglePairBatch batch;
   // Sphere–mesh: candidates out of range by their plane, measured only if the side rule needs them.
