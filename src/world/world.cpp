@@ -36,14 +36,12 @@ constexpr double inf = std::numeric_limits<double>::infinity();
 
 // Below these sizes a stage runs on one thread: waking a team costs more than the work (a few
 // microseconds per region, and far more on a loaded machine where idle threads spin). Results do
-// not depend on it: every stage assembles its output in a fixed order.
-constexpr std::size_t kParallelItems = 2048;  // bodies, for the cheap per-body loops
-// Moving bodies, for the loops that move them (world meshes, integration) while the pair stages
-// run in threads: the states are then read on both cores anyway, and each body's world mesh and
-// integration cost ~0.1–0.2 µs, so that from a few hundred bodies on a second core pays (the 1k
-// granulate hoppers: 2–7 % per step on 2 threads; spheres, whose pair stages stay on one thread
-// at that size, keep their loops there too).
-constexpr std::size_t kParallelMovingWithPairs = 512;
+// not depend on it: every stage assembles its output in a fixed order. From 512 bodies a second
+// core pays in every stage, spheres included: the peers' 1000-sphere hopper 0.499 → 0.380 ms per
+// step on 2 threads and the SPEC §6 one 0.630 → 0.437 ms, when their stages went from one thread
+// to two (the threshold was 2048: docs/performance.md). 343 and 384 spheres gained 1.24× and
+// 1.35× with it at 256; 512 leaves room for the hours when the host puts the two vCPUs far apart.
+constexpr std::size_t kParallelItems = 512;  // bodies (or patches), for the per-body loops
 constexpr std::int64_t kParallelPairs = 64;  // candidate pairs or contacts
 
 // A mesh shape shared by every body that uses it.
@@ -288,15 +286,12 @@ struct World::Impl {
   bool started = false;
   // Whether this step's pair stages (narrow phase, force law) run in threads: not for a small
   // scene of cheap pairs (fewer bodies than kParallelItems and fewer than kParallelPairs
-  // mesh–mesh pairs), whose stages take ~0.1 ms, less than the second core costs in fork/join
-  // and in the state lines the two cores then exchange (docs/performance.md). Set by
-  // narrow_phase(). Speed only: results do not depend on it.
+  // mesh–mesh pairs), whose stages cost less than the second core costs in fork/join and in the
+  // state lines the two cores then exchange (docs/performance.md). Set by narrow_phase(). Speed
+  // only: results do not depend on it.
   bool threaded_pairs = false;
   // Whether the loops over the moving bodies run in threads.
-  bool thread_moving() const {
-    return moving.size() >= kParallelItems ||
-           (threaded_pairs && moving.size() >= kParallelMovingWithPairs);
-  }
+  bool thread_moving() const { return moving.size() >= kParallelItems; }
   double energy_reference = 0.0;
   double penetration_limit = 0.0;
   // Margin by which boxes are grown before they are compared: ε, or with ε = 0 a small fraction

@@ -66,8 +66,8 @@ TEST(Determinism, SameBitsForOneAndTwoThreads) {
   EXPECT_NE(other.state_hash(), one.state_hash());
 }
 
-// A scene above the size at which the per-body loops (integration, world geometry, energy) and
-// the patch gather run in threads (2048 bodies or patches): 2560 bodies, every 16th a
+// A scene well above the size at which the per-body loops (integration, world geometry, energy)
+// and the patch gather run in threads (512 bodies or patches): 2560 bodies, every 16th a
 // granulate, packed 0.1 mm apart with random velocities of 2 m/s, so thousands of contacts form
 // at once, and a domain wall through the outer layer, so bodies leave. One and two threads must
 // agree on the state, on the energy budget and on who left, bit for bit.
