@@ -653,6 +653,36 @@ TEST(MeshMesh, TiltedCubeOnAnEdgeOrACorner) {
 // ---------------------------------------------------------------------------------------------
 // Mesh–mesh: concave bodies, several patches.
 
+// The upright L standing on both feet (corner up, arms down at 45°), its lowest points `lift`
+// above z = 0: the rotation (u, v) -> (-s u + s v, -s (u + v)) about the extrusion axis, s =
+// sqrt(1/2) exactly, puts both feet at the same height bit for bit.
+Body l_on_both_feet(double lift) {
+  TriangleMesh m = l_prism_upright();
+  const double s = std::sqrt(0.5);
+  for (Vec3& v : m.vertices) v = {-s * v.x + s * v.z, v.y + 0.5, -s * v.x + -s * v.z};
+  Body l(std::move(m));
+  translate(l.mesh, {0, 0, lift - l.min_coordinate(2)});
+  l.update();
+  return l;
+}
+
+// A random 20-triangle granulate (radius 0.3) in the inner corner of the upright L (floor z = 1
+// for x > 1, wall x = 1 for z > 1), 0.4ε above the floor and 0.6ε off the wall.
+Body granulate_in_corner(std::uint64_t seed) {
+  GranulateParams gp;
+  gp.radius = 0.3;
+  gp.triangles = 20;
+  gp.seed = seed;
+  TriangleMesh m = *make_granulate(gp);
+  Random rng(seed);
+  transform(m, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
+  Body g(std::move(m));
+  translate(g.mesh,
+            {1 + 0.6 * kEps - g.min_coordinate(0), -0.5, 1 + 0.4 * kEps - g.min_coordinate(2)});
+  g.update();
+  return g;
+}
+
 TEST(MeshMesh, ConcaveBodies) {
   ASSERT_TRUE(validate_solid(l_prism(), "L").has_value());
   const Body floor = coarse_floor();
@@ -674,12 +704,8 @@ TEST(MeshMesh, ConcaveBodies) {
     // triangles of the caps reach from each foot to the reflex corner (1, 1) and so share a
     // vertex: the regions do not touch. Rotation (u, v) -> (-s u + s v, -s (u + v)) about the
     // extrusion axis, s = sqrt(1/2) exactly, so both feet are at the same height bit for bit.
-    TriangleMesh m = l_prism_upright();
+    const Body l = l_on_both_feet(d);
     const double s = std::sqrt(0.5);
-    for (Vec3& v : m.vertices) v = {-s * v.x + s * v.z, v.y + 0.5, -s * v.x + -s * v.z};
-    Body l(std::move(m));
-    translate(l.mesh, {0, 0, d - l.min_coordinate(2)});
-    l.update();
     const auto p = contact(l, floor, kEps);
     ASSERT_EQ(p.size(), 2u);
     const double xf[2] = {-3 * s + s, -s + 3 * s};
@@ -710,17 +736,7 @@ TEST(MeshMesh, GranulateWedgedInACornerGivesTwoPatches) {
   // distances the oracle's (closest_points over all pairs against each face, 1e-15).
   const Body l(l_prism_upright());
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-    GranulateParams gp;
-    gp.radius = 0.3;
-    gp.triangles = 20;
-    gp.seed = seed;
-    TriangleMesh m = *make_granulate(gp);
-    Random rng(seed);
-    transform(m, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
-    Body g(std::move(m));
-    translate(g.mesh,
-              {1 + 0.6 * kEps - g.min_coordinate(0), -0.5, 1 + 0.4 * kEps - g.min_coordinate(2)});
-    g.update();
+    const Body g = granulate_in_corner(seed);
     double oracle_floor = 1e9, oracle_wall = 1e9;
     for (std::uint32_t i = 0; i < g.mesh.triangle_count(); ++i)
       for (std::uint32_t j = 0; j < l.mesh.triangle_count(); ++j) {
@@ -1129,15 +1145,7 @@ TEST(MeshMesh, VertexKeysSortedByCountingOrBySortGiveTheSamePatches) {
   // convex, from apart to overlapping by 2ε (fresh deep elements vote).
   const double eps = kEps;
   std::vector<std::pair<Body, Body>> pairs;
-  {
-    TriangleMesh m = l_prism_upright();
-    const double s = std::sqrt(0.5);
-    for (Vec3& v : m.vertices) v = {-s * v.x + s * v.z, v.y + 0.5, -s * v.x + -s * v.z};
-    Body l(std::move(m));
-    translate(l.mesh, {0, 0, 0.4 * eps - l.min_coordinate(2)});
-    l.update();
-    pairs.emplace_back(std::move(l), coarse_floor());
-  }
+  pairs.emplace_back(l_on_both_feet(0.4 * eps), coarse_floor());
   {
     TriangleMesh m = l_prism();  // lying flat on its L face: one patch over both arms
     translate(m, {-1.5, -1.5, 0.4 * eps});
@@ -1145,19 +1153,8 @@ TEST(MeshMesh, VertexKeysSortedByCountingOrBySortGiveTheSamePatches) {
   }
   for (const int divisions : {1, 3})
     pairs.emplace_back(cube_on_floor(divisions, 0.3, 0.2, -0.1, 0.4 * eps), coarse_floor());
-  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-    GranulateParams gp;
-    gp.radius = 0.3;
-    gp.seed = seed;
-    TriangleMesh m = *make_granulate(gp);
-    Random rng(seed);
-    transform(m, rotation(rng.unit_vector(), rng.uniform(0, 3)), {0, 0, 0});
-    Body g(std::move(m));
-    translate(g.mesh,
-              {1 + 0.6 * eps - g.min_coordinate(0), -0.5, 1 + 0.4 * eps - g.min_coordinate(2)});
-    g.update();
-    pairs.emplace_back(std::move(g), Body(l_prism_upright()));
-  }
+  for (std::uint64_t seed = 1; seed <= 5; ++seed)
+    pairs.emplace_back(granulate_in_corner(seed), Body(l_prism_upright()));
   Random rng(12);
   for (int trial = 0; trial < 60; ++trial) {
     auto [a, b] =
