@@ -702,8 +702,8 @@ TEST(MeshMesh, ConcaveBodies) {
     // The L standing on both feet (corner up, arms down at 45°): the outer corners (3, 1) and
     // (1, 3) of the L polygon are the lowest, at x = -/+ sqrt 2. Two patches, although the fan
     // triangles of the caps reach from each foot to the reflex corner (1, 1) and so share a
-    // vertex: the regions do not touch. Rotation (u, v) -> (-s u + s v, -s (u + v)) about the
-    // extrusion axis, s = sqrt(1/2) exactly, so both feet are at the same height bit for bit.
+    // vertex: the regions do not touch. Both feet are at the same height bit for bit
+    // (l_on_both_feet), s = sqrt(1/2) below is its rotation's.
     const Body l = l_on_both_feet(d);
     const double s = std::sqrt(0.5);
     const auto p = contact(l, floor, kEps);
