@@ -13,6 +13,7 @@
 namespace tridem {
 namespace {
 
+using narrow_phase_detail::BehindTriangle;
 using narrow_phase_detail::Element;
 using narrow_phase_detail::ElementKind;
 using narrow_phase_detail::FarTriangle;
@@ -608,23 +609,26 @@ bool have_boxes(const MeshView& m) {
   return !m.triangle_boxes.empty() && m.triangle_boxes.size() == m.triangles.size();
 }
 
-// Is p more than `limit` in front of the plane of t, whose area normal (pointing to the front) is
-// n? Then every point of t is: its distance from p exceeds the limit. Only for a triangle whose
-// normal is not noise (the sine of its angle at a above 1e-4: its direction good to ~1e-12), and
-// with 1e-9 of the coordinates' size added, far above the round-off of the heights and of the
-// closest point (which lies in the plane to ~1e-15 of that size).
-// When it is, `far` gets the triangle with what bounds its distance from below (see FarTriangle).
-bool far_in_front(const Vec3& p, const Triangle& t, const Vec3& n, double limit, FarTriangle& far) {
+// Where p lies against the plane of t, whose area normal (pointing to the front) is n, for a
+// triangle whose normal is not noise (the sine of its angle at a above 1e-4: its direction good
+// to ~1e-12); `unknown` otherwise. `far`: more than `limit` in front, and so is every point of t
+// (its distance from p exceeds the limit); `behind`: behind the plane; `near` otherwise. The
+// heights are padded by 1e-9 of the coordinates' size, far above their round-off and that of the
+// closest point (which lies in the plane to ~1e-15 of that size). `plane` gets the height times
+// |n|, |n|² and the pad, which bound the distance from below (see FarTriangle).
+enum class PlaneSide : std::uint8_t { unknown, far, near, behind };
+PlaneSide plane_side(const Vec3& p, const Triangle& t, const Vec3& n, double limit,
+                     FarTriangle& plane) {
   const Vec3 ab = t.b - t.a, ac = t.c - t.a;
   const double n2 = norm2(n);
-  if (!(n2 > 1e-8 * norm2(ab) * norm2(ac))) return false;
+  if (!(n2 > 1e-8 * norm2(ab) * norm2(ac))) return PlaneSide::unknown;
   const double size = std::max({max_abs(p), max_abs(t.a), max_abs(t.b), max_abs(t.c)});
   const double pad = 1e-9 * size;
   const double lim = limit + pad;
   const double h = dot(p - t.a, n);  // |n| × the height
-  if (!(h > 0.0 && h * h > lim * lim * n2)) return false;
-  far = {h, n2, pad};
-  return true;
+  plane = {h, n2, pad};
+  if (h > 0.0 && h * h > lim * lim * n2) return PlaneSide::far;
+  return h < 0.0 ? PlaneSide::behind : PlaneSide::near;
 }
 
 // Does a far triangle's distance from the centre possibly reach down to `len`? Its distance is at
@@ -632,6 +636,118 @@ bool far_in_front(const Vec3& p, const Triangle& t, const Vec3& n, double limit,
 bool may_be_within(const FarTriangle& f, double len) {
   const double r = len + f.pad;
   return f.height_times_n * f.height_times_n <= r * r * f.n2;
+}
+
+// The element of a sphere (centre, radius) and triangle t of a mesh (in the canonical corner
+// order, area normal big_n: inward when reversed), appended to `elements` when it is in range; a
+// front one out of range lowers far_front.
+__attribute__((always_inline)) inline void add_sphere_element(
+    const Vec3& centre, double radius, double range, std::uint32_t t, const Triangle& tri,
+    const Vec3& big_n, bool reversed, std::vector<Element>& elements, double& far_front) {
+  const Vec3 q = closest_point_on_triangle(centre, tri);
+  const Vec3 v = centre - q;
+  const double len = norm(v);
+  const Vec3 nt = reversed ? -normalized(big_n) : normalized(big_n);
+  // Built in place (an Element is ~440 bytes: a local copied in cost more than the rest of a
+  // sphere's element), taken back when it is out of range.
+  Element& e = elements.emplace_back();
+  e.tb = t;
+  e.on_b = q;
+  if (len > 0.0 && dot(v, nt) >= 0.0) {
+    e.distance = len - radius;
+    e.normal = v / len;
+  } else if (len > 0.0) {
+    e.distance = -len - radius;
+    e.normal = -v / len;
+    e.kind = ElementKind::behind;
+  } else if (norm2(nt) > 0.0) {
+    e.distance = -radius;
+    e.normal = nt;
+    e.kind = ElementKind::behind;
+  } else {  // the centre on a degenerate triangle: no direction
+    elements.pop_back();
+    return;
+  }
+  if (!(e.distance < range)) {
+    if (e.kind == ElementKind::separated) far_front = std::min(far_front, len);
+    elements.pop_back();
+    return;
+  }
+  e.on_a = centre - radius * e.normal;
+  // Barycentric coordinates of q (areas of the sub-triangles over the whole).
+  const double nn = norm2(big_n);
+  if (nn > 0.0) {
+    const double la = dot(cross(tri.b - q, tri.c - q), big_n) / nn;
+    const double lb = dot(cross(tri.c - q, tri.a - q), big_n) / nn;
+    e.interior = std::min({la, lb, 1.0 - la - lb}) > kInteriorTolerance;
+  }
+}
+
+// The elements of the sphere–mesh candidates set aside with the centre behind their plane
+// (s.behind_triangles): those that the side rule or the memory of sphere_mesh may keep, put into
+// their place in s.elements (in triangle order). Out of line: sphere_mesh's own loop, on every
+// candidate of every pair, stays small enough for its calls to be inlined.
+__attribute__((noinline)) void add_behind_elements(const Vec3& centre, double radius, double range,
+                                                   const MeshView& mesh,
+                                                   std::span<const PreviousPatch> previous,
+                                                   NarrowPhaseScratch& s, double& far_front) {
+  // The nearest front distance measured, front_bound: over the front elements out of range
+  // (far_front) and those in range that no remembered patch claims (the test of sphere_mesh's
+  // memory loop), the nearest_front its side rule starts from; and over the far triangles that
+  // may be as near as a set-aside triangle's plane, which the side rule's own step measures too
+  // when a behind element would stay (one whose distance is at most that element's is among
+  // those it measures). Most such spheres touch nothing: all their front triangles are far.
+  auto claimed = [&](const Element& e) {
+    for (const PreviousPatch& p : previous)
+      if (dot(e.normal, p.normal) < 0.0 && distance(e.on_b, p.point) <= radius) return true;
+    return false;
+  };
+  double front_bound = far_front;
+  for (const Element& e : s.elements)
+    if (e.kind == ElementKind::separated && !claimed(e))
+      front_bound = std::min(front_bound, distance(centre, e.on_b));
+  double deepest = 0.0;  // the deepest the centre lies behind a set-aside triangle's plane
+  for (const BehindTriangle& b : s.behind_triangles)
+    deepest = std::max(deepest, -b.height_times_n / std::sqrt(b.n2));
+  for (const FarTriangle& f : s.far_triangles) {
+    if (!may_be_within(f, deepest)) continue;
+    bool reversed = false;
+    const Triangle tri = mirror_canonical(mesh.triangle(f.triangle), reversed);
+    front_bound = std::min(front_bound, norm(centre - closest_point_on_triangle(centre, tri)));
+  }
+  // Is the centre deeper behind b's plane than front_bound, by b's pad (1e-9 of the
+  // coordinates' size, far above the round-off of the heights and of the closest points)? Then
+  // b's element would be behind and no nearer than that front distance, and the side rule drops
+  // it, unless the memory keeps it: every remembered patch must either lie too far from the
+  // triangle to claim it (its box more than R away) or put it out of range along its normal (at
+  // every corner, so at every point of it: the height is linear). Then b is not measured.
+  auto out_of_contention = [&](const BehindTriangle& b) {
+    const double reach = front_bound + b.pad;
+    if (!(b.height_times_n * b.height_times_n >= reach * reach * b.n2)) return false;
+    const Vec3 lo = cwise_min(cwise_min(b.tri.a, b.tri.b), b.tri.c);
+    const Vec3 hi = cwise_max(cwise_max(b.tri.a, b.tri.b), b.tri.c);
+    for (const PreviousPatch& p : previous) {
+      const Vec3 gap = cwise_max(cwise_max(lo - p.point, p.point - hi), Vec3{});
+      if (norm2(gap) > (radius + b.pad) * (radius + b.pad)) continue;
+      const double least =
+          std::min({dot(centre - b.tri.a, p.normal), dot(centre - b.tri.b, p.normal),
+                    dot(centre - b.tri.c, p.normal)}) -
+          radius;
+      if (!(least >= range + b.pad)) return false;
+    }
+    return true;
+  };
+  for (const BehindTriangle& b : s.behind_triangles) {
+    if (out_of_contention(b)) continue;
+    const std::size_t before = s.elements.size();
+    add_sphere_element(centre, radius, range, b.triangle, b.tri, b.area_normal, b.reversed,
+                       s.elements, far_front);
+    if (s.elements.size() == before) continue;
+    // Into its place: the elements stay in the candidates' (triangle) order.
+    const auto at = std::upper_bound(s.elements.begin(), s.elements.end() - 1, b.triangle,
+                                     [](std::uint32_t t, const Element& e) { return t < e.tb; });
+    std::rotate(at, s.elements.end() - 1, s.elements.end());
+  }
 }
 
 }  // namespace
@@ -694,6 +810,10 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
   // (83–97 % in the hoppers). Their distances only matter to the side rule, so they are measured
   // only when an element behind a face needs them.
   const double limit = radius + range + 1e-6 * (radius + range);
+  // A triangle with the centre behind its plane (the far faces of a thick wall or of a plate:
+  // 98 % of the closest points of the SPEC §6 sphere hopper, nearly all dropped by the side rule)
+  // is set aside until the nearest front distance is known (out_of_contention below).
+  s.behind_triangles.clear();
   for (const std::uint64_t key : s.keys) {
     const auto t = static_cast<std::uint32_t>(key);
     if (boxes && box_gap(sphere_box, mesh.triangle_boxes[t]) > range) continue;
@@ -702,50 +822,22 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
     bool reversed = false;
     const Triangle tri = mirror_canonical(mesh.triangle(t), reversed);
     const Vec3 big_n = area_normal(tri);  // of the canonical order: inward when reversed
-    FarTriangle far;
-    if (params.plane_cull && far_in_front(centre, tri, reversed ? -big_n : big_n, limit, far)) {
-      far.triangle = t;
-      s.far_triangles.push_back(far);
-      continue;
-    }
-    const Vec3 q = closest_point_on_triangle(centre, tri);
-    const Vec3 v = centre - q;
-    const double len = norm(v);
-    const Vec3 nt = reversed ? -normalized(big_n) : normalized(big_n);
-    // Built in place (an Element is ~440 bytes: a local copied in cost more than the rest of a
-    // sphere's element), taken back when it is out of range.
-    Element& e = s.elements.emplace_back();
-    e.tb = t;
-    e.on_b = q;
-    if (len > 0.0 && dot(v, nt) >= 0.0) {
-      e.distance = len - radius;
-      e.normal = v / len;
-    } else if (len > 0.0) {
-      e.distance = -len - radius;
-      e.normal = -v / len;
-      e.kind = ElementKind::behind;
-    } else if (norm2(nt) > 0.0) {
-      e.distance = -radius;
-      e.normal = nt;
-      e.kind = ElementKind::behind;
-    } else {  // the centre on a degenerate triangle: no direction
-      s.elements.pop_back();
-      continue;
-    }
-    if (!(e.distance < range)) {
-      if (e.kind == ElementKind::separated) far_front = std::min(far_front, len);
-      s.elements.pop_back();
-      continue;
-    }
-    e.on_a = centre - radius * e.normal;
-    // Barycentric coordinates of q (areas of the sub-triangles over the whole).
-    const double nn = norm2(big_n);
-    if (nn > 0.0) {
-      const double la = dot(cross(tri.b - q, tri.c - q), big_n) / nn;
-      const double lb = dot(cross(tri.c - q, tri.a - q), big_n) / nn;
-      e.interior = std::min({la, lb, 1.0 - la - lb}) > kInteriorTolerance;
+    FarTriangle plane;
+    const PlaneSide side = params.plane_cull
+                               ? plane_side(centre, tri, reversed ? -big_n : big_n, limit, plane)
+                               : PlaneSide::unknown;
+    if (side == PlaneSide::far) {
+      plane.triangle = t;
+      s.far_triangles.push_back(plane);
+    } else if (side == PlaneSide::behind) {
+      s.behind_triangles.push_back(
+          {tri, big_n, plane.height_times_n, plane.n2, plane.pad, t, reversed});
+    } else {
+      add_sphere_element(centre, radius, range, t, tri, big_n, reversed, s.elements, far_front);
     }
   }
+  if (!s.behind_triangles.empty())
+    add_behind_elements(centre, radius, range, mesh, previous, s, far_front);
   // Memory first (SPEC §2: a continued contact never flips). An element that points against a
   // remembered normal while its closest point lies within R of that patch's point is the same
   // contact seen from the far side — the centre has passed a thin wall's mid-plane or the wall

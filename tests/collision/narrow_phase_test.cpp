@@ -478,13 +478,16 @@ TEST(SphereMesh, SinkingThroughAThinPlateNeverFlips) {
 }
 
 TEST(SphereMesh, PlaneCullChangesNoPatch) {
-  // Skipping the closest point of triangles whose plane alone puts them out of range must change
-  // nothing, bit for bit: every field of every patch equal with the cull on and off. Spheres of
+  // Skipping the closest point of triangles whose plane alone puts them out of range, and of
+  // those with the centre deeper behind their plane than the nearest front triangle is away
+  // (unless the memory may keep them), must change nothing, bit for bit: every field of every
+  // patch equal with the cull on and off. Spheres of
   // several sizes near the thick-walled SPEC funnel (the centre is behind the far face's planes,
   // so the skipped triangles' distances may be needed by the side rule), around a granulate
   // (behind a face's plane outside a sharp edge) and around and inside a thin plate, at random
   // offsets along a random triangle's normal, in and out of range, without memory and with the
-  // patches of a nearby earlier position. Counts check that every path ran.
+  // patches of a nearby earlier position or of one on the other side of the triangle's plane.
+  // Counts check that every path ran.
   Random rng(20261213);
   GranulateParams gp;
   gp.radius = 0.01;
@@ -502,8 +505,12 @@ TEST(SphereMesh, PlaneCullChangesNoPatch) {
         const Vec3 n = normalized(area_normal(tri));
         const double u = rng.uniform(), v = rng.uniform() * (1.0 - u);
         const Vec3 on = tri.a + u * (tri.b - tri.a) + v * (tri.c - tri.a);
-        const Vec3 c = on + n * ((2.0 * rng.uniform() - 0.6) * 2.0 * r);
-        const Vec3 before = c + rng.unit_vector() * (0.1 * r);
+        const double offset = (2.0 * rng.uniform() - 0.6) * 2.0 * r;
+        const Vec3 c = on + n * offset;
+        // Memory from nearby, or from the other side of the triangle's plane (a sphere that
+        // went through a thin wall, whose front elements the memory then claims).
+        const Vec3 before = trial % 2 ? c + rng.unit_vector() * (0.1 * r)
+                                      : on - n * (offset * rng.uniform(0.5, 1.0));
         std::vector<std::uint32_t> tris;
         const Aabb sb{c - Vec3{2 * r, 2 * r, 2 * r}, c + Vec3{2 * r, 2 * r, 2 * r}};
         for (std::uint32_t j = 0; j < b->boxes.size(); ++j)
@@ -538,6 +545,37 @@ TEST(SphereMesh, PlaneCullChangesNoPatch) {
   EXPECT_GT(patches, 1000u);
   EXPECT_GT(remembered, 200u);
   EXPECT_GT(empty, 200u);
+  {
+    // Found by a longer run of the draws above: a sphere that passed through the funnel's wall by
+    // its outlet (range 0), with the patches from where it was before. The memory claims its
+    // front element, so that element cannot stand for the nearest front when the triangles
+    // behind their plane are set aside (sphere_mesh): counting it would drop a behind element
+    // that stays.
+    const double r = 0.0055161768265005011;
+    const Vec3 c{0.0008784284691232408, 0.033349880830344715, 0.0038390311311319206};
+    const Vec3 before{0.0008784284691232408, 0.02619057948002413, 0.0078671451691967667};
+    std::vector<std::uint32_t> tris;
+    const Aabb sb{c - Vec3{2 * r, 2 * r, 2 * r}, c + Vec3{2 * r, 2 * r, 2 * r}};
+    for (std::uint32_t j = 0; j < hopper.boxes.size(); ++j)
+      if (boxes_overlap(sb, hopper.boxes[j], 0.0)) tris.push_back(j);
+    std::vector<PatchGeometry> out[2];
+    for (const bool cull : {false, true}) {
+      NarrowPhaseParams params{0.0, r};
+      params.plane_cull = cull;
+      NarrowPhaseScratch scratch;
+      std::vector<PatchGeometry> earlier;
+      sphere_mesh(before, r, hopper.view(), tris, params, {}, scratch, earlier);
+      sphere_mesh(c, r, hopper.view(), tris, params, remember(earlier), scratch, out[cull]);
+    }
+    ASSERT_EQ(out[0].size(), out[1].size()) << describe(out[0]) << describe(out[1]);
+    ASSERT_FALSE(out[0].empty());
+    for (std::size_t k = 0; k < out[0].size(); ++k) {
+      EXPECT_EQ(out[0][k].normal, out[1][k].normal);
+      EXPECT_EQ(out[0][k].point, out[1][k].point);
+      EXPECT_EQ(out[0][k].distance, out[1][k].distance);
+      EXPECT_EQ(out[0][k].previous, out[1][k].previous);
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -116,8 +116,9 @@ struct NarrowPhaseParams {
   // band of elements wraps around an edge more than 60° away (measured: 2–12 % of steps for
   // granulates overlapping by ~2ε while sliding; ~0.05 % within range).
   bool convex_pair = false;
-  // Sphere–mesh: skip the closest point of a triangle whose plane alone puts it out of range (it
-  // changes no result; off only to test that).
+  // Sphere–mesh: skip the closest point of a triangle whose plane alone puts it out of range, or
+  // puts the centre deeper behind it than the nearest front triangle is away (when no remembered
+  // patch can keep it). It changes no result; off only to test that.
   bool plane_cull = true;
 };
 
@@ -186,6 +187,17 @@ struct FarTriangle {
   std::uint32_t triangle = 0;
 };
 
+// A sphere–mesh candidate with the centre behind its plane, set aside until the nearest front
+// distance is known (see sphere_mesh): the triangle in the canonical corner order, its area normal
+// (inward when reversed), and the height (negative) times |n|, |n|² and the pad as in FarTriangle.
+struct BehindTriangle {
+  Triangle tri{};
+  Vec3 area_normal{};
+  double height_times_n = 0.0, n2 = 0.0, pad = 0.0;
+  std::uint32_t triangle = 0;
+  bool reversed = false;
+};
+
 struct MatchCandidate {
   double score = 0.0;
   std::uint32_t patch = 0, previous = 0;
@@ -232,6 +244,7 @@ struct NarrowPhaseScratch {
   TrianglePairBatch batch;
   // Sphere–mesh: candidates out of range by their plane, measured only if the side rule needs them.
   std::vector<narrow_phase_detail::FarTriangle> far_triangles;
+  std::vector<narrow_phase_detail::BehindTriangle> behind_triangles;
 };
 
 // Two spheres: at most one patch (returns false when d >= range). n = (c_A − c_B)/|c_A − c_B|,
