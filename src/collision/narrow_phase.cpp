@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 
+#include "tridem/collision/aabb.hpp"
 #include "tridem/geometry/closest_points.hpp"
 #include "tridem/geometry/triangle_batch.hpp"
 
@@ -56,9 +57,6 @@ bool boxes_touch(const Aabb& a, const Aabb& b) {
   for (int i = 0; i < 3; ++i)
     if (a.min[i] > b.max[i] || b.min[i] > a.max[i]) return false;
   return true;
-}
-Aabb triangle_box(const Triangle& t) {
-  return {cwise_min(cwise_min(t.a, t.b), t.c), cwise_max(cwise_max(t.a, t.b), t.c)};
 }
 double largest_extent(const Aabb& b) {
   return std::max({b.max.x - b.min.x, b.max.y - b.min.y, b.max.z - b.min.z});
@@ -307,7 +305,7 @@ void clip_element(Element& e, const Triangle& ta, const Triangle& tb, double ran
   e.overlap_moment = ia.moment + ib.moment;
   e.overlap_pressure = ia.pressure + ib.pressure;
   e.overlap_pressure_moment = ia.pressure_moment + ib.pressure_moment;
-  const double size = std::max(largest_extent(triangle_box(ta)), largest_extent(triangle_box(tb)));
+  const double size = std::max(largest_extent(bounds(ta)), largest_extent(bounds(tb)));
   const double g = 0.5 * range + kRegionTolerance * size;
   e.region = {region.min - Vec3{g, g, g}, region.max + Vec3{g, g, g}};
 }
@@ -448,8 +446,8 @@ bool fresh_overlap_normals(NarrowPhaseScratch& s, const MeshView& mesh_a, const 
     return s.elements[static_cast<std::uint32_t>(s.group_keys[k])];
   };
   auto tolerance = [&](const Element& e) {
-    return range + 0.25 * std::min(largest_extent(triangle_box(mesh_a.triangle(e.ta))),
-                                   largest_extent(triangle_box(mesh_b.triangle(e.tb))));
+    return range + 0.25 * std::min(largest_extent(bounds(mesh_a.triangle(e.ta))),
+                                   largest_extent(bounds(mesh_b.triangle(e.tb))));
   };
   bool dropped = false;
   std::size_t i = 0;
@@ -638,6 +636,22 @@ bool may_be_within(const FarTriangle& f, double len) {
   return f.height_times_n * f.height_times_n <= r * r * f.n2;
 }
 
+// How far a sphere–mesh element lies from a remembered patch that may claim it (sphere_mesh's
+// memory rule: it points against the patch's normal, and a claim needs this within the radius);
+// infinite when it points along it.
+double claim_distance(const Element& e, const PreviousPatch& p) {
+  return dot(e.normal, p.normal) < 0.0 ? distance(e.on_b, p.point) : kInf;
+}
+
+// The distance of a far triangle from the centre (its closest point, in the canonical corner
+// order like every sphere–triangle measurement).
+__attribute__((always_inline)) inline double far_distance(const Vec3& centre, const MeshView& mesh,
+                                                          const FarTriangle& f) {
+  bool reversed = false;
+  const Triangle tri = mirror_canonical(mesh.triangle(f.triangle), reversed);
+  return norm(centre - closest_point_on_triangle(centre, tri));
+}
+
 // The element of a sphere (centre, radius) and triangle t of a mesh (in the canonical corner
 // order, area normal big_n: inward when reversed), appended to `elements` when it is in range; a
 // front one out of range lowers far_front.
@@ -699,7 +713,7 @@ __attribute__((noinline)) void add_behind_elements(const Vec3& centre, double ra
   // those it measures). Most such spheres touch nothing: all their front triangles are far.
   auto claimed = [&](const Element& e) {
     for (const PreviousPatch& p : previous)
-      if (dot(e.normal, p.normal) < 0.0 && distance(e.on_b, p.point) <= radius) return true;
+      if (claim_distance(e, p) <= radius) return true;
     return false;
   };
   double front_bound = far_front;
@@ -709,12 +723,9 @@ __attribute__((noinline)) void add_behind_elements(const Vec3& centre, double ra
   double deepest = 0.0;  // the deepest the centre lies behind a set-aside triangle's plane
   for (const BehindTriangle& b : s.behind_triangles)
     deepest = std::max(deepest, -b.height_times_n / std::sqrt(b.n2));
-  for (const FarTriangle& f : s.far_triangles) {
-    if (!may_be_within(f, deepest)) continue;
-    bool reversed = false;
-    const Triangle tri = mirror_canonical(mesh.triangle(f.triangle), reversed);
-    front_bound = std::min(front_bound, norm(centre - closest_point_on_triangle(centre, tri)));
-  }
+  for (const FarTriangle& f : s.far_triangles)
+    if (may_be_within(f, deepest))
+      front_bound = std::min(front_bound, far_distance(centre, mesh, f));
   // Is the centre deeper behind b's plane than front_bound, by b's pad (1e-9 of the
   // coordinates' size, far above the round-off of the heights and of the closest points)? Then
   // b's element would be behind and no nearer than that front distance, and the side rule drops
@@ -724,10 +735,9 @@ __attribute__((noinline)) void add_behind_elements(const Vec3& centre, double ra
   auto out_of_contention = [&](const BehindTriangle& b) {
     const double reach = front_bound + b.pad;
     if (!(b.height_times_n * b.height_times_n >= reach * reach * b.n2)) return false;
-    const Vec3 lo = cwise_min(cwise_min(b.tri.a, b.tri.b), b.tri.c);
-    const Vec3 hi = cwise_max(cwise_max(b.tri.a, b.tri.b), b.tri.c);
+    const Aabb box = bounds(b.tri);
     for (const PreviousPatch& p : previous) {
-      const Vec3 gap = cwise_max(cwise_max(lo - p.point, p.point - hi), Vec3{});
+      const Vec3 gap = cwise_max(cwise_max(box.min - p.point, p.point - box.max), Vec3{});
       if (norm2(gap) > (radius + b.pad) * (radius + b.pad)) continue;
       const double least =
           std::min({dot(centre - b.tri.a, p.normal), dot(centre - b.tri.b, p.normal),
@@ -847,8 +857,7 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
     for (Element& e : s.elements) {
       double best = kInf;
       for (std::size_t k = 0; k < previous.size(); ++k) {
-        if (!(dot(e.normal, previous[k].normal) < 0.0)) continue;
-        const double r = distance(e.on_b, previous[k].point);
+        const double r = claim_distance(e, previous[k]);
         if (r <= radius && r < best) best = r, e.previous = static_cast<std::int32_t>(k);
       }
       if (e.previous < 0) continue;
@@ -885,13 +894,9 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
     if (e.kind == ElementKind::behind && !wrong_side(e))
       reach = std::max(reach, distance(centre, e.on_b) * (1.0 + kTieTolerance));
   if (reach >= 0.0)
-    for (const FarTriangle& f : s.far_triangles) {
-      if (!may_be_within(f, reach)) continue;
-      bool reversed = false;
-      const Triangle tri = mirror_canonical(mesh.triangle(f.triangle), reversed);
-      nearest_front =
-          std::min(nearest_front, norm(centre - closest_point_on_triangle(centre, tri)));
-    }
+    for (const FarTriangle& f : s.far_triangles)
+      if (may_be_within(f, reach))
+        nearest_front = std::min(nearest_front, far_distance(centre, mesh, f));
   std::erase_if(s.elements, wrong_side);
   const auto n = static_cast<std::uint32_t>(s.elements.size());
   if (n == 0) return;
@@ -1143,17 +1148,20 @@ void mesh_mesh_patches(const MeshView& mesh_a, const MeshView& mesh_b,
   }
   if (s.elements.empty()) return;
 
+  // Calls f(side, vertex) for the six corners of element i, A's first.
+  auto corners = [&](std::uint32_t i, auto&& f) {
+    for (const std::uint32_t v : mesh_a.triangles[s.elements[i].ta]) f(0u, v);
+    for (const std::uint32_t v : mesh_b.triangles[s.elements[i].tb]) f(1u, v);
+  };
   auto vertex_keys = [&] {
     const auto n = static_cast<std::uint32_t>(s.elements.size());
     const std::size_t va = mesh_a.vertices.size(), buckets = va + mesh_b.vertices.size();
     s.keys.clear();
     if (buckets > kCountingSortBuckets) {
-      for (std::uint32_t i = 0; i < n; ++i) {
-        for (const std::uint32_t v : mesh_a.triangles[s.elements[i].ta])
-          s.keys.push_back(vertex_key(0, v, i));
-        for (const std::uint32_t v : mesh_b.triangles[s.elements[i].tb])
-          s.keys.push_back(vertex_key(1, v, i));
-      }
+      for (std::uint32_t i = 0; i < n; ++i)
+        corners(i, [&](std::uint32_t side, std::uint32_t v) {
+          s.keys.push_back(vertex_key(side, v, i));
+        });
       std::sort(s.keys.begin(), s.keys.end());
       return;
     }
@@ -1161,20 +1169,17 @@ void mesh_mesh_patches(const MeshView& mesh_a, const MeshView& mesh_b,
     // the sorted order: each bucket is filled in ascending element order, and keys within a
     // bucket differ only in the element. A std::sort of the ~60 keys was 3 % of the 1k granulate
     // hopper's step.
+    const auto bucket = [&](std::uint32_t side, std::uint32_t v) { return side * va + v; };
     s.vertex_starts.assign(buckets + 1, 0);
-    for (std::uint32_t i = 0; i < n; ++i) {
-      for (const std::uint32_t v : mesh_a.triangles[s.elements[i].ta]) ++s.vertex_starts[v + 1];
-      for (const std::uint32_t v : mesh_b.triangles[s.elements[i].tb])
-        ++s.vertex_starts[va + v + 1];
-    }
+    for (std::uint32_t i = 0; i < n; ++i)
+      corners(i,
+              [&](std::uint32_t side, std::uint32_t v) { ++s.vertex_starts[bucket(side, v) + 1]; });
     for (std::size_t b = 0; b < buckets; ++b) s.vertex_starts[b + 1] += s.vertex_starts[b];
     s.keys.resize(6 * static_cast<std::size_t>(n));
-    for (std::uint32_t i = 0; i < n; ++i) {
-      for (const std::uint32_t v : mesh_a.triangles[s.elements[i].ta])
-        s.keys[s.vertex_starts[v]++] = vertex_key(0, v, i);
-      for (const std::uint32_t v : mesh_b.triangles[s.elements[i].tb])
-        s.keys[s.vertex_starts[va + v]++] = vertex_key(1, v, i);
-    }
+    for (std::uint32_t i = 0; i < n; ++i)
+      corners(i, [&](std::uint32_t side, std::uint32_t v) {
+        s.keys[s.vertex_starts[bucket(side, v)]++] = vertex_key(side, v, i);
+      });
   };
   // The (vertex, element) keys serve the grouping of a pair that is not convex and the vote of
   // deep elements without memory (fresh_overlap_normals); a convex pair without those needs none.
