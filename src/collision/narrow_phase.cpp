@@ -722,7 +722,7 @@ __attribute__((noinline)) void add_behind_elements(const Vec3& centre, double ra
       front_bound = std::min(front_bound, distance(centre, e.on_b));
   double deepest = 0.0;  // the deepest the centre lies behind a set-aside triangle's plane
   for (const BehindTriangle& b : s.behind_triangles)
-    deepest = std::max(deepest, -b.height_times_n / std::sqrt(b.n2));
+    deepest = std::max(deepest, -b.plane.height_times_n / std::sqrt(b.plane.n2));
   for (const FarTriangle& f : s.far_triangles)
     if (may_be_within(f, deepest))
       front_bound = std::min(front_bound, far_distance(centre, mesh, f));
@@ -733,28 +733,29 @@ __attribute__((noinline)) void add_behind_elements(const Vec3& centre, double ra
   // triangle to claim it (its box more than R away) or put it out of range along its normal (at
   // every corner, so at every point of it: the height is linear). Then b is not measured.
   auto out_of_contention = [&](const BehindTriangle& b) {
-    const double reach = front_bound + b.pad;
-    if (!(b.height_times_n * b.height_times_n >= reach * reach * b.n2)) return false;
+    const FarTriangle& plane = b.plane;
+    const double reach = front_bound + plane.pad;
+    if (!(plane.height_times_n * plane.height_times_n >= reach * reach * plane.n2)) return false;
     const Aabb box = bounds(b.tri);
     for (const PreviousPatch& p : previous) {
       const Vec3 gap = cwise_max(cwise_max(box.min - p.point, p.point - box.max), Vec3{});
-      if (norm2(gap) > (radius + b.pad) * (radius + b.pad)) continue;
+      if (norm2(gap) > (radius + plane.pad) * (radius + plane.pad)) continue;
       const double least =
           std::min({dot(centre - b.tri.a, p.normal), dot(centre - b.tri.b, p.normal),
                     dot(centre - b.tri.c, p.normal)}) -
           radius;
-      if (!(least >= range + b.pad)) return false;
+      if (!(least >= range + plane.pad)) return false;
     }
     return true;
   };
   for (const BehindTriangle& b : s.behind_triangles) {
     if (out_of_contention(b)) continue;
     const std::size_t before = s.elements.size();
-    add_sphere_element(centre, radius, range, b.triangle, b.tri, b.area_normal, b.reversed,
+    add_sphere_element(centre, radius, range, b.plane.triangle, b.tri, b.area_normal, b.reversed,
                        s.elements, far_front);
     if (s.elements.size() == before) continue;
     // Into its place: the elements stay in the candidates' (triangle) order.
-    const auto at = std::upper_bound(s.elements.begin(), s.elements.end() - 1, b.triangle,
+    const auto at = std::upper_bound(s.elements.begin(), s.elements.end() - 1, b.plane.triangle,
                                      [](std::uint32_t t, const Element& e) { return t < e.tb; });
     std::rotate(at, s.elements.end() - 1, s.elements.end());
   }
@@ -836,12 +837,11 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
     const PlaneSide side = params.plane_cull
                                ? plane_side(centre, tri, reversed ? -big_n : big_n, limit, plane)
                                : PlaneSide::unknown;
+    plane.triangle = t;
     if (side == PlaneSide::far) {
-      plane.triangle = t;
       s.far_triangles.push_back(plane);
     } else if (side == PlaneSide::behind) {
-      s.behind_triangles.push_back(
-          {tri, big_n, plane.height_times_n, plane.n2, plane.pad, t, reversed});
+      s.behind_triangles.push_back({plane, tri, big_n, reversed});
     } else {
       add_sphere_element(centre, radius, range, t, tri, big_n, reversed, s.elements, far_front);
     }

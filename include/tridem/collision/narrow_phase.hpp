@@ -188,13 +188,12 @@ struct FarTriangle {
 };
 
 // A sphere–mesh candidate with the centre behind its plane, set aside until the nearest front
-// distance is known (see sphere_mesh): the triangle in the canonical corner order, its area normal
-// (inward when reversed), and the height (negative) times |n|, |n|² and the pad as in FarTriangle.
+// distance is known (see sphere_mesh): its plane as for a far triangle (with a negative height),
+// the triangle in the canonical corner order and its area normal (inward when reversed).
 struct BehindTriangle {
+  FarTriangle plane;
   Triangle tri{};
   Vec3 area_normal{};
-  double height_times_n = 0.0, n2 = 0.0, pad = 0.0;
-  std::uint32_t triangle = 0;
   bool reversed = false;
 };
 
