@@ -496,6 +496,40 @@ TEST(SphereMesh, PlaneCullChangesNoPatch) {
       plate(*make_plate(0.1, 0.08, 0.003));
   const Body* bodies[] = {&hopper, &granulate, &plate};
   std::size_t patches = 0, remembered = 0, empty = 0;
+  // The patches of a sphere (radius r) at c with the cull off and on, from the triangles whose
+  // boxes meet its box grown by r, with the patches it had at *before as memory (none without):
+  // every field the same.
+  auto expect_same_with_cull = [&](const Body& b, double range, double r, const Vec3& c,
+                                   const Vec3* before, const std::string& label) {
+    std::vector<std::uint32_t> tris;
+    const Aabb sb{c - Vec3{2 * r, 2 * r, 2 * r}, c + Vec3{2 * r, 2 * r, 2 * r}};
+    for (std::uint32_t j = 0; j < b.boxes.size(); ++j)
+      if (boxes_overlap(sb, b.boxes[j], range)) tris.push_back(j);
+    std::vector<PatchGeometry> out[2];
+    for (const bool cull : {false, true}) {
+      NarrowPhaseParams params{range, r};
+      params.plane_cull = cull;
+      NarrowPhaseScratch scratch;
+      std::vector<PatchGeometry> earlier;
+      if (before) sphere_mesh(*before, r, b.view(), tris, params, {}, scratch, earlier);
+      const std::vector<PreviousPatch> prev = remember(earlier);
+      sphere_mesh(c, r, b.view(), tris, params, prev, scratch, out[cull]);
+    }
+    ASSERT_EQ(out[0].size(), out[1].size()) << label << describe(out[0]) << describe(out[1]);
+    for (std::size_t k = 0; k < out[0].size(); ++k) {
+      const PatchGeometry &x = out[0][k], &y = out[1][k];
+      EXPECT_EQ(x.normal, y.normal) << label;
+      EXPECT_EQ(x.point, y.point) << label;
+      EXPECT_EQ(x.distance, y.distance) << label;
+      EXPECT_EQ(x.force_distance, y.force_distance) << label;
+      EXPECT_EQ(x.area, y.area) << label;
+      EXPECT_EQ(x.elements, y.elements) << label;
+      EXPECT_EQ(x.previous, y.previous) << label;
+      remembered += x.previous >= 0;
+    }
+    patches += out[0].size();
+    empty += out[0].empty();
+  };
   for (const Body* b : bodies)
     for (const double range : {0.0, 5e-4})
       for (int trial = 0; trial < 400; ++trial) {
@@ -511,71 +545,23 @@ TEST(SphereMesh, PlaneCullChangesNoPatch) {
         // went through a thin wall, whose front elements the memory then claims).
         const Vec3 before = trial % 2 ? c + rng.unit_vector() * (0.1 * r)
                                       : on - n * (offset * rng.uniform(0.5, 1.0));
-        std::vector<std::uint32_t> tris;
-        const Aabb sb{c - Vec3{2 * r, 2 * r, 2 * r}, c + Vec3{2 * r, 2 * r, 2 * r}};
-        for (std::uint32_t j = 0; j < b->boxes.size(); ++j)
-          if (boxes_overlap(sb, b->boxes[j], range)) tris.push_back(j);
-        for (const bool memory : {false, true}) {
-          std::vector<PatchGeometry> out[2];
-          for (const bool cull : {false, true}) {
-            NarrowPhaseParams params{range, r};
-            params.plane_cull = cull;
-            NarrowPhaseScratch scratch;
-            std::vector<PatchGeometry> earlier;
-            if (memory) sphere_mesh(before, r, b->view(), tris, params, {}, scratch, earlier);
-            const std::vector<PreviousPatch> prev = remember(earlier);
-            sphere_mesh(c, r, b->view(), tris, params, prev, scratch, out[cull]);
-          }
-          ASSERT_EQ(out[0].size(), out[1].size()) << trial << describe(out[0]) << describe(out[1]);
-          for (std::size_t k = 0; k < out[0].size(); ++k) {
-            const PatchGeometry &x = out[0][k], &y = out[1][k];
-            EXPECT_EQ(x.normal, y.normal) << trial;
-            EXPECT_EQ(x.point, y.point) << trial;
-            EXPECT_EQ(x.distance, y.distance) << trial;
-            EXPECT_EQ(x.force_distance, y.force_distance) << trial;
-            EXPECT_EQ(x.area, y.area) << trial;
-            EXPECT_EQ(x.elements, y.elements) << trial;
-            EXPECT_EQ(x.previous, y.previous) << trial;
-            remembered += x.previous >= 0;
-          }
-          patches += out[0].size();
-          empty += out[0].empty();
-        }
+        const std::string label = "trial " + std::to_string(trial);
+        expect_same_with_cull(*b, range, r, c, nullptr, label);
+        expect_same_with_cull(*b, range, r, c, &before, label + " with memory");
       }
   EXPECT_GT(patches, 1000u);
   EXPECT_GT(remembered, 200u);
   EXPECT_GT(empty, 200u);
-  {
-    // Found by a longer run of the draws above: a sphere that passed through the funnel's wall by
-    // its outlet (range 0), with the patches from where it was before. The memory claims its
-    // front element, so that element cannot stand for the nearest front when the triangles
-    // behind their plane are set aside (sphere_mesh): counting it would drop a behind element
-    // that stays.
-    const double r = 0.0055161768265005011;
-    const Vec3 c{0.0008784284691232408, 0.033349880830344715, 0.0038390311311319206};
-    const Vec3 before{0.0008784284691232408, 0.02619057948002413, 0.0078671451691967667};
-    std::vector<std::uint32_t> tris;
-    const Aabb sb{c - Vec3{2 * r, 2 * r, 2 * r}, c + Vec3{2 * r, 2 * r, 2 * r}};
-    for (std::uint32_t j = 0; j < hopper.boxes.size(); ++j)
-      if (boxes_overlap(sb, hopper.boxes[j], 0.0)) tris.push_back(j);
-    std::vector<PatchGeometry> out[2];
-    for (const bool cull : {false, true}) {
-      NarrowPhaseParams params{0.0, r};
-      params.plane_cull = cull;
-      NarrowPhaseScratch scratch;
-      std::vector<PatchGeometry> earlier;
-      sphere_mesh(before, r, hopper.view(), tris, params, {}, scratch, earlier);
-      sphere_mesh(c, r, hopper.view(), tris, params, remember(earlier), scratch, out[cull]);
-    }
-    ASSERT_EQ(out[0].size(), out[1].size()) << describe(out[0]) << describe(out[1]);
-    ASSERT_FALSE(out[0].empty());
-    for (std::size_t k = 0; k < out[0].size(); ++k) {
-      EXPECT_EQ(out[0][k].normal, out[1][k].normal);
-      EXPECT_EQ(out[0][k].point, out[1][k].point);
-      EXPECT_EQ(out[0][k].distance, out[1][k].distance);
-      EXPECT_EQ(out[0][k].previous, out[1][k].previous);
-    }
-  }
+  // Found by a longer run of the draws above: a sphere that passed through the funnel's wall by
+  // its outlet (range 0), with the patches from where it was before. The memory claims its front
+  // element, so that element cannot stand for the nearest front when the triangles behind their
+  // plane are set aside (sphere_mesh): counting it would drop a behind element that stays.
+  const std::size_t patches_before = patches;
+  const Vec3 before{0.0008784284691232408, 0.02619057948002413, 0.0078671451691967667};
+  expect_same_with_cull(hopper, 0.0, 0.0055161768265005011,
+                        {0.0008784284691232408, 0.033349880830344715, 0.0038390311311319206},
+                        &before, "through the funnel's wall");
+  EXPECT_GT(patches, patches_before);
 }
 
 // ---------------------------------------------------------------------------------------------
