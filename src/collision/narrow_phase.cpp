@@ -648,8 +648,8 @@ double claim_distance(const Element& e, const PreviousPatch& p) {
 __attribute__((always_inline)) inline double far_distance(const Vec3& centre, const MeshView& mesh,
                                                           const FarTriangle& f) {
   bool reversed = false;
-  const Triangle tri = mirror_canonical(mesh.triangle(f.triangle), reversed);
-  return norm(centre - closest_point_on_triangle(centre, tri));
+  const Triangle tri = mesh.canonical_triangle(f.triangle, reversed);
+  return norm(centre - closest_point_on_canonical_triangle(centre, tri));
 }
 
 // The element of a sphere (centre, radius) and triangle t of a mesh (in the canonical corner
@@ -658,7 +658,7 @@ __attribute__((always_inline)) inline double far_distance(const Vec3& centre, co
 __attribute__((always_inline)) inline void add_sphere_element(
     const Vec3& centre, double radius, double range, std::uint32_t t, const Triangle& tri,
     const Vec3& big_n, bool reversed, std::vector<Element>& elements, double& far_front) {
-  const Vec3 q = closest_point_on_triangle(centre, tri);
+  const Vec3 q = closest_point_on_canonical_triangle(centre, tri);
   const Vec3 v = centre - q;
   const double len = norm(v);
   const Vec3 nt = reversed ? -normalized(big_n) : normalized(big_n);
@@ -831,7 +831,7 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
     // On the canonical corner order (mirror_canonical), like closest_point_on_triangle: a sphere
     // and its mirror image against mirror-image triangles get mirror-image elements, bit for bit.
     bool reversed = false;
-    const Triangle tri = mirror_canonical(mesh.triangle(t), reversed);
+    const Triangle tri = mesh.canonical_triangle(t, reversed);
     const Vec3 big_n = area_normal(tri);  // of the canonical order: inward when reversed
     FarTriangle plane;
     const PlaneSide side = params.plane_cull

@@ -466,7 +466,10 @@ Vec3 closest_point_on_triangle(const Vec3& p, const Triangle& triangle) {
   // of the answer bit for bit (SPEC §5: a symmetric hopper stays symmetric); points on an edge
   // are computed from the edge alone (closest_on_edge), so the two triangles sharing it agree.
   bool reversed = false;
-  const Triangle t = mirror_canonical(triangle, reversed);
+  return closest_point_on_canonical_triangle(p, mirror_canonical(triangle, reversed));
+}
+
+Vec3 closest_point_on_canonical_triangle(const Vec3& p, const Triangle& t) {
   const Vec3 ab = t.b - t.a, ac = t.c - t.a, ap = p - t.a;
   const Vec3 n = cross(ab, ac);
   const double n2 = norm2(n);

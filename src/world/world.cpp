@@ -74,6 +74,10 @@ struct MeshWorld {
   std::span<Aabb> triangle_boxes;
   Aabb box = empty_aabb();
   std::size_t vertex_begin = 0, box_begin = 0;  // the slots' offsets in the pools
+  // A fixed mesh's canonical corner orders (MeshView::corner_orders): its triangles are measured
+  // against the spheres near them every step, and sorting their corners each time was 8 % of the
+  // peers' sphere hopper. Empty for a mesh that moves.
+  std::vector<CornerOrder> corner_orders;
 };
 
 struct PatchOut {
@@ -339,6 +343,11 @@ struct World::Impl {
       w.triangle_boxes[t] =
           bounds(Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]});
     }
+    w.corner_orders.clear();
+    if (motions[id] == Motion::fixed)
+      for (const auto& tri : triangles)
+        w.corner_orders.push_back(mirror_canonical_order(
+            Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]}));
     // The union of the triangles' boxes, in scalars that stay in registers: merged() into w.box
     // at every triangle, it was stored and reloaded at every triangle (the box stores may alias
     // it), and merged() into a local Aabb it was spilled to the stack and reloaded in halves,
@@ -357,7 +366,7 @@ struct World::Impl {
   }
   MeshView view(BodyId id) const {
     const MeshWorld& w = mesh_world[id];
-    return {w.vertices, body_mesh(id).triangles, w.triangle_boxes};
+    return {w.vertices, body_mesh(id).triangles, w.triangle_boxes, w.corner_orders};
   }
   Aabb body_box(BodyId id) const {
     if (kinds[id] == BodyKind::sphere) return sphere_bounds(states[id].position, radii[id]);

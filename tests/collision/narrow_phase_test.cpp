@@ -39,15 +39,21 @@ struct Body {
   TriangleMesh mesh;
   std::vector<Aabb> boxes;
 
+  std::vector<CornerOrder> orders;  // the canonical corner orders, as the world keeps them
+
   explicit Body(TriangleMesh m) : mesh(std::move(m)) { update(); }
   void update() {
     boxes.clear();
+    orders.clear();
     for (std::size_t i = 0; i < mesh.triangle_count(); ++i) {
       const Triangle t = mesh.triangle(i);
       boxes.push_back({cwise_min(cwise_min(t.a, t.b), t.c), cwise_max(cwise_max(t.a, t.b), t.c)});
+      orders.push_back(mirror_canonical_order(t));
     }
   }
   MeshView view() const { return {mesh.vertices, mesh.triangles, boxes}; }
+  // The view of a fixed mesh in a world: with its kept corner orders.
+  MeshView view_with_orders() const { return {mesh.vertices, mesh.triangles, boxes, orders}; }
   double min_coordinate(int axis) const {
     double m = mesh.vertices[0][axis];
     for (const Vec3& v : mesh.vertices) m = std::min(m, v[axis]);
@@ -477,11 +483,12 @@ TEST(SphereMesh, SinkingThroughAThinPlateNeverFlips) {
   }
 }
 
-TEST(SphereMesh, PlaneCullChangesNoPatch) {
+TEST(SphereMesh, PlaneCullAndKeptCornerOrdersChangeNoPatch) {
   // Skipping the closest point of triangles whose plane alone puts them out of range, and of
   // those with the centre deeper behind their plane than the nearest front triangle is away
   // (unless the memory may keep them), must change nothing, bit for bit: every field of every
-  // patch equal with the cull on and off. Spheres of
+  // patch equal with the cull on and off. Nor must the corner orders a world keeps for a fixed
+  // mesh (MeshView::corner_orders), against sorting the corners at each use. Spheres of
   // several sizes near the thick-walled SPEC funnel (the centre is behind the far face's planes,
   // so the skipped triangles' distances may be needed by the side rule), around a granulate
   // (behind a face's plane outside a sharp edge) and around and inside a thin plate, at random
@@ -496,37 +503,42 @@ TEST(SphereMesh, PlaneCullChangesNoPatch) {
       plate(*make_plate(0.1, 0.08, 0.003));
   const Body* bodies[] = {&hopper, &granulate, &plate};
   std::size_t patches = 0, remembered = 0, empty = 0;
-  // The patches of a sphere (radius r) at c with the cull off and on, from the triangles whose
-  // boxes meet its box grown by r, with the patches it had at *before as memory (none without):
-  // every field the same.
-  auto expect_same_with_cull = [&](const Body& b, double range, double r, const Vec3& c,
-                                   const Vec3* before, const std::string& label) {
+  // The patches of a sphere (radius r) at c with the cull off, on, and on with the kept corner
+  // orders, from the triangles whose boxes meet its box grown by r, with the patches it had at
+  // *before as memory (none without): every field the same.
+  auto expect_same_patches = [&](const Body& b, double range, double r, const Vec3& c,
+                                 const Vec3* before, const std::string& label) {
     std::vector<std::uint32_t> tris;
     const Aabb sb{c - Vec3{2 * r, 2 * r, 2 * r}, c + Vec3{2 * r, 2 * r, 2 * r}};
     for (std::uint32_t j = 0; j < b.boxes.size(); ++j)
       if (boxes_overlap(sb, b.boxes[j], range)) tris.push_back(j);
-    std::vector<PatchGeometry> out[2];
-    for (const bool cull : {false, true}) {
+    std::vector<PatchGeometry> out[3];
+    for (const int config : {0, 1, 2}) {
       NarrowPhaseParams params{range, r};
-      params.plane_cull = cull;
+      params.plane_cull = config > 0;
+      const MeshView view = config == 2 ? b.view_with_orders() : b.view();
       NarrowPhaseScratch scratch;
       std::vector<PatchGeometry> earlier;
-      if (before) sphere_mesh(*before, r, b.view(), tris, params, {}, scratch, earlier);
+      if (before) sphere_mesh(*before, r, view, tris, params, {}, scratch, earlier);
       const std::vector<PreviousPatch> prev = remember(earlier);
-      sphere_mesh(c, r, b.view(), tris, params, prev, scratch, out[cull]);
+      sphere_mesh(c, r, view, tris, params, prev, scratch, out[config]);
     }
-    ASSERT_EQ(out[0].size(), out[1].size()) << label << describe(out[0]) << describe(out[1]);
-    for (std::size_t k = 0; k < out[0].size(); ++k) {
-      const PatchGeometry &x = out[0][k], &y = out[1][k];
-      EXPECT_EQ(x.normal, y.normal) << label;
-      EXPECT_EQ(x.point, y.point) << label;
-      EXPECT_EQ(x.distance, y.distance) << label;
-      EXPECT_EQ(x.force_distance, y.force_distance) << label;
-      EXPECT_EQ(x.area, y.area) << label;
-      EXPECT_EQ(x.elements, y.elements) << label;
-      EXPECT_EQ(x.previous, y.previous) << label;
-      remembered += x.previous >= 0;
+    for (const int config : {1, 2}) {
+      const std::string what = label + (config == 1 ? " (cull)" : " (cull, kept orders)");
+      ASSERT_EQ(out[0].size(), out[config].size())
+          << what << describe(out[0]) << describe(out[config]);
+      for (std::size_t k = 0; k < out[0].size(); ++k) {
+        const PatchGeometry &x = out[0][k], &y = out[config][k];
+        EXPECT_EQ(x.normal, y.normal) << what;
+        EXPECT_EQ(x.point, y.point) << what;
+        EXPECT_EQ(x.distance, y.distance) << what;
+        EXPECT_EQ(x.force_distance, y.force_distance) << what;
+        EXPECT_EQ(x.area, y.area) << what;
+        EXPECT_EQ(x.elements, y.elements) << what;
+        EXPECT_EQ(x.previous, y.previous) << what;
+      }
     }
+    for (const PatchGeometry& x : out[0]) remembered += x.previous >= 0;
     patches += out[0].size();
     empty += out[0].empty();
   };
@@ -546,8 +558,8 @@ TEST(SphereMesh, PlaneCullChangesNoPatch) {
         const Vec3 before = trial % 2 ? c + rng.unit_vector() * (0.1 * r)
                                       : on - n * (offset * rng.uniform(0.5, 1.0));
         const std::string label = "trial " + std::to_string(trial);
-        expect_same_with_cull(*b, range, r, c, nullptr, label);
-        expect_same_with_cull(*b, range, r, c, &before, label + " with memory");
+        expect_same_patches(*b, range, r, c, nullptr, label);
+        expect_same_patches(*b, range, r, c, &before, label + " with memory");
       }
   EXPECT_GT(patches, 1000u);
   EXPECT_GT(remembered, 200u);
@@ -558,9 +570,9 @@ TEST(SphereMesh, PlaneCullChangesNoPatch) {
   // plane are set aside (sphere_mesh): counting it would drop a behind element that stays.
   const std::size_t patches_before = patches;
   const Vec3 before{0.0008784284691232408, 0.02619057948002413, 0.0078671451691967667};
-  expect_same_with_cull(hopper, 0.0, 0.0055161768265005011,
-                        {0.0008784284691232408, 0.033349880830344715, 0.0038390311311319206},
-                        &before, "through the funnel's wall");
+  expect_same_patches(hopper, 0.0, 0.0055161768265005011,
+                      {0.0008784284691232408, 0.033349880830344715, 0.0038390311311319206}, &before,
+                      "through the funnel's wall");
   EXPECT_GT(patches, patches_before);
 }
 

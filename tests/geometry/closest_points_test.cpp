@@ -647,6 +647,43 @@ TEST(ClosestPointOnTriangle, MirrorImagesAndCornerOrdersAgreeBitForBit) {
   EXPECT_EQ(fails, 0) << first;
 }
 
+// A fixed mesh keeps its triangles' canonical corner orders (mirror_canonical_order) instead of
+// sorting the corners at every query: the order must give mirror_canonical's corners and parity
+// bit for bit. Coordinates from {-1, -0.5, 0, 0.5, 1} make ties in |x|, |y| and z common (and
+// repeated corners), so every comparison of the order decides some draws; every corner order of
+// each triangle. The canonical triangle's closest point is closest_point_on_triangle's.
+TEST(MirrorCanonicalOrder, GivesMirrorCanonicalsCornersAndParity) {
+  Random rng(20261213);
+  const auto coordinate = [&] { return 0.5 * static_cast<double>(rng.next_u64() % 5) - 1.0; };
+  const auto corner = [&] { return Vec3{coordinate(), coordinate(), coordinate()}; };
+  int reversed_count = 0, tie_x = 0;
+  for (int k = 0; k < 5000; ++k) {
+    const Triangle t{corner(), corner(), corner()};
+    const Triangle perms[6] = {{t.a, t.b, t.c}, {t.b, t.c, t.a}, {t.c, t.a, t.b},
+                               {t.a, t.c, t.b}, {t.c, t.b, t.a}, {t.b, t.a, t.c}};
+    for (const Triangle& u : perms) {
+      bool reversed = false;
+      const Triangle c = mirror_canonical(u, reversed);
+      const CornerOrder o = mirror_canonical_order(u);
+      const Vec3 v[3] = {u.a, u.b, u.c};
+      EXPECT_EQ(v[o.corner[0]], c.a) << k;
+      EXPECT_EQ(v[o.corner[1]], c.b) << k;
+      EXPECT_EQ(v[o.corner[2]], c.c) << k;
+      EXPECT_EQ(o.reversed, reversed) << k;
+      // A permutation of the corners: its parity is `reversed`.
+      const int inversions =
+          (o.corner[0] > o.corner[1]) + (o.corner[0] > o.corner[2]) + (o.corner[1] > o.corner[2]);
+      EXPECT_EQ(inversions % 2 == 1, o.reversed) << k;
+      const Vec3 p{rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-2, 2)};
+      EXPECT_EQ(closest_point_on_canonical_triangle(p, c), closest_point_on_triangle(p, u)) << k;
+      reversed_count += o.reversed;
+      tie_x += std::fabs(c.a.x) == std::fabs(c.b.x);
+    }
+  }
+  EXPECT_GT(reversed_count, 5000);
+  EXPECT_GT(tie_x, 2000);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Exact predicates and the intersection decision against exact integer arithmetic.
 // ---------------------------------------------------------------------------------------------

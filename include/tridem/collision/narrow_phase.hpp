@@ -124,13 +124,24 @@ struct NarrowPhaseParams {
 
 // A mesh placed in the world: world-space vertices and per-triangle world boxes (computed once per
 // step by the world), and the body's topology. triangle_boxes may be empty (then no box pre-test).
+// corner_orders, when not empty, holds each triangle's mirror_canonical_order (kept by the world
+// for a mesh that does not move), else canonical_triangle sorts the corners on every call.
 struct MeshView {
   std::span<const Vec3> vertices;                           // world frame
   std::span<const std::array<std::uint32_t, 3>> triangles;  // indices into vertices
   std::span<const Aabb> triangle_boxes;                     // world frame, not grown
+  std::span<const CornerOrder> corner_orders;               // empty, or one per triangle
   Triangle triangle(std::uint32_t t) const {
     const auto& i = triangles[t];
     return {vertices[i[0]], vertices[i[1]], vertices[i[2]]};
+  }
+  // The triangle in its canonical corner order (mirror_canonical): the same corners either way.
+  Triangle canonical_triangle(std::uint32_t t, bool& reversed) const {
+    if (corner_orders.empty()) return mirror_canonical(triangle(t), reversed);
+    const auto& i = triangles[t];
+    const CornerOrder& o = corner_orders[t];
+    reversed = o.reversed;
+    return {vertices[i[o.corner[0]]], vertices[i[o.corner[1]]], vertices[i[o.corner[2]]]};
   }
 };
 

@@ -28,6 +28,9 @@ struct ClosestPoints {
 // Closest point on triangle t to point p (Ericson, Real-Time Collision Detection, §5.1.5).
 // Degenerate triangles (needles, points) are handled as their segments or point.
 Vec3 closest_point_on_triangle(const Vec3& p, const Triangle& t);
+// The same for a triangle already in its canonical corner order (mirror_canonical), which
+// closest_point_on_triangle sorts its corners into first: the same point, bit for bit.
+Vec3 closest_point_on_canonical_triangle(const Vec3& p, const Triangle& t);
 
 // Closest points between segments [p0, p1] and [q0, q1] (Ericson §5.1.9), degenerate segments
 // included. Returns the squared distance; s and t are the segment parameters of the points.
