@@ -5,6 +5,18 @@ include(GNUInstallDirs)
 # bits whatever the optimiser decides. Applied to every target of this project.
 add_compile_options(-ffp-contract=off)
 
+# Copies and zeroing of up to 512 bytes (a patch, a contact, a contact element) as unrolled
+# moves, larger ones through the C library: GCC's generic tuning emits `rep movs` / `rep stos`
+# for such structs, whose start-up cost (tens of cycles) was ~5-10 % of the peers' sphere
+# hopper step (docs/performance.md). Memory moves only: the same bits.
+include(CheckCXXCompilerFlag)
+set(TRIDEM_STRINGOP_FLAGS -mmemcpy-strategy=unrolled_loop:512:noalign,libcall:-1:noalign
+                          -mmemset-strategy=unrolled_loop:512:noalign,libcall:-1:noalign)
+check_cxx_compiler_flag("${TRIDEM_STRINGOP_FLAGS}" TRIDEM_HAS_STRINGOP_STRATEGY)
+if(TRIDEM_HAS_STRINGOP_STRATEGY)
+  add_compile_options(${TRIDEM_STRINGOP_FLAGS})
+endif()
+
 if(TRIDEM_SIMD STREQUAL "avx2")
   add_compile_options(-mavx2 -mfma)
 elseif(TRIDEM_SIMD STREQUAL "avx512")
