@@ -57,6 +57,18 @@ class FixedSum {
     const int128 sign = -static_cast<int128>(bits >> 63);
     return (v ^ sign) - sign;
   }
+  // The value of a sum of the one term x ({FixedSum s; s.add(x); s.value()}), without the round
+  // trip through the integer where it changes nothing: for |x| >= 2^-28 the last bit of x is worth
+  // at least 2^-80, so x 2^80 is an integer (no truncation), of at most 53 bits (converted back
+  // exactly), and below the limit nothing saturates: the value is x. Others (zeros, whose sign the
+  // integer drops, tiny, huge and non-finite terms) take the round trip.
+  static double single(double x) {
+    const double a = std::fabs(x);
+    if (a >= 0x1.0p-28 && a < limit) return x;
+    FixedSum s;
+    s.add(x);
+    return s.value();
+  }
   double value() const {
     if (non_finite_) return std::numeric_limits<double>::quiet_NaN();
     return to_double(sum_) / scale;
@@ -97,6 +109,9 @@ struct FixedVec3 {
     z.add(v.z);
   }
   Vec3 value() const { return {x.value(), y.value(), z.value()}; }
+  static Vec3 single(const Vec3& v) {
+    return {FixedSum::single(v.x), FixedSum::single(v.y), FixedSum::single(v.z)};
+  }
 };
 
 }  // namespace tridem

@@ -1588,19 +1588,31 @@ void World::Impl::compute_forces() {
 }
 
 void World::Impl::gather(std::size_t i, Vec3& force, Vec3& torque) const {
+  // A body with one contact (a third of the peers' spheres) sums one term: FixedSum::single gives
+  // the same bits without the integers, and a body with none gets the empty sums' +0.
+  const std::uint32_t begin = i + 1 < gather_offsets.size() ? gather_offsets[i] : 0;
+  const std::uint32_t end = i + 1 < gather_offsets.size() ? gather_offsets[i + 1] : 0;
+  if (end - begin <= 1) {
+    force = torque = Vec3{0.0, 0.0, 0.0};
+    if (begin == end) return;
+    const std::uint32_t entry = gather_entries[begin];
+    const std::size_t k = entry >> 1;
+    force = FixedVec3::single(entry & 1u ? -contact_force[k] : contact_force[k]);
+    torque = FixedVec3::single(entry & 1u ? contact_torque_b[k] : contact_torque_a[k]);
+    return;
+  }
   FixedVec3 f, t;
-  if (i + 1 < gather_offsets.size())
-    for (std::uint32_t e = gather_offsets[i]; e < gather_offsets[i + 1]; ++e) {
-      const std::uint32_t entry = gather_entries[e];
-      const std::size_t k = entry >> 1;
-      if (entry & 1u) {
-        f.add(-contact_force[k]);
-        t.add(contact_torque_b[k]);
-      } else {
-        f.add(contact_force[k]);
-        t.add(contact_torque_a[k]);
-      }
+  for (std::uint32_t e = begin; e < end; ++e) {
+    const std::uint32_t entry = gather_entries[e];
+    const std::size_t k = entry >> 1;
+    if (entry & 1u) {
+      f.add(-contact_force[k]);
+      t.add(contact_torque_b[k]);
+    } else {
+      f.add(contact_force[k]);
+      t.add(contact_torque_a[k]);
     }
+  }
   force = f.value();
   torque = t.value();
 }

@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "tridem/math/random.hpp"
@@ -83,6 +85,42 @@ TEST(FixedPoint, FastValueIsTheHardwareRoundingOfTheSum) {
     wrong += std::bit_cast<std::uint64_t>(fast) != std::bit_cast<std::uint64_t>(reference);
   }
   EXPECT_EQ(wrong, 0) << "of " << vs.size();
+}
+
+TEST(FixedPoint, SingleTermIsTheSumOfThatTerm) {
+  // FixedSum::single(x), the gather's shortcut for a body with one contact, against the sum of
+  // the one term: the same bits for every magnitude from subnormals to beyond the limit, both
+  // signs, with random significands (in the binade below 2^-28 most have bits that the 2^-80
+  // grid truncates, so a shortcut taken one binade too low fails), the edges of the shortcut and
+  // of the range, zeros (the sum drops their sign), infinities and NaN.
+  std::vector<double> xs = {0.0,
+                            0x1.0p-28,
+                            0x1.fffffffffffffp-29,
+                            0x1.0000000000001p-28,
+                            0x1.fffffffffffffp-81,
+                            4.9e-324,
+                            0x1.fffffffffffffp45,
+                            0x1.0p46,
+                            0x1.0p60,
+                            std::numeric_limits<double>::infinity()};
+  Random rng(13);
+  for (int k = 0; k < 200000; ++k) {
+    const double mantissa = rng.uniform(1.0, 2.0);
+    const int exponent = static_cast<int>(rng.uniform(-1080.0, 60.99));
+    xs.push_back(std::ldexp(mantissa, exponent));
+  }
+  for (const double x : std::vector<double>(xs)) xs.push_back(-x);
+  int wrong = 0, shortcut = 0;
+  for (const double x : xs) {
+    FixedSum s;
+    s.add(x);
+    wrong += std::bit_cast<std::uint64_t>(FixedSum::single(x)) !=
+             std::bit_cast<std::uint64_t>(s.value());
+    shortcut += FixedSum::single(x) == x;
+  }
+  EXPECT_EQ(wrong, 0) << "of " << xs.size();
+  EXPECT_GT(shortcut, 20000);  // the binades 2^-28 .. 2^46 (74 of 1141)
+  EXPECT_TRUE(std::isnan(FixedSum::single(std::numeric_limits<double>::quiet_NaN())));
 }
 
 TEST(FixedPoint, SumsAreExactAndOrderIndependent) {
