@@ -29,33 +29,36 @@ class FixedSum {
   static constexpr double limit = 0x1.0p46;  // |term| bound, so 2^81 terms still fit in 2^127
 
   void add(double x) {
-    if (!(std::fabs(x) < limit)) {  // also catches NaN
+    if (!(std::fabs(x) < limit)) [[unlikely]] {  // also catches NaN, which adds nothing
       non_finite_ = non_finite_ || !std::isfinite(x);
-      x = std::isnan(x) ? 0.0 : std::copysign(limit, x);
+      if (!std::isnan(x)) sum_ += std::signbit(x) ? -limit_fixed : limit_fixed;
+      return;
     }
     sum_ += to_fixed(x);
   }
+  static constexpr int128 limit_fixed = int128{1} << 126;  // to_fixed(limit)
+
   // x · 2^80 truncated toward zero, for |x| < 2^46: the same integer as
   // static_cast<int128>(x * scale), without libgcc's slow generic conversion (__fixdfti, 10 %
-  // of a sphere hopper's step), and without any conversion at all: a finite double is
-  // m · 2^(E − 1075) with m its 53-bit significand (the hidden bit set when E > 0) and E its
-  // biased exponent, so |x| 2^80 = m · 2^s with s = E − 995, and its truncation is m << s for
-  // s >= 0 (s <= 73 below 2^46: the result stays below 2^126) and m >> −s below (0 once
-  // −s >= 64, and for every subnormal, whose value is below 2^-1022). Integer operations only:
-  // the three conversions of a split at 2^64 and 2^32 that it replaces made the gather of the
-  // peers' sphere hopper 25 % slower. The sign is applied as (v ^ σ) − σ, σ = 0 or −1.
+  // of a sphere hopper's step), and without a branch. y = |x| 2^80 is exact (a power of two;
+  // below 2^126, and normal even for a subnormal x). Its truncation is h 2^63 + l with
+  // h = trunc(y 2^-63) < 2^63 and l = trunc(y − h 2^63): y 2^-63 is exact when it is 1 or more
+  // (and h = 0 below), h has at most the 53 bits of y and converts back exactly, and y − h 2^63
+  // is the part of y below 2^63, which a double holds exactly, in [0, 2^63): two hardware
+  // truncations to int64. The sign is applied as (v ^ σ) − σ, σ = 0 or −1. It replaced a shift
+  // of the significand by the exponent, whose int128 shift by a variable count and branch on its
+  // direction took twice the instructions.
   static int128 to_fixed(double x) {
-    const auto bits = std::bit_cast<std::uint64_t>(x);
-    const auto biased = static_cast<int>((bits >> 52) & 0x7ff);
-    const std::uint64_t m = (bits & 0xfffffffffffffULL) | (biased != 0 ? 1ULL << 52 : 0);
-    const int s = biased - 1075 + 80;
-    int128 v = 0;
-    if (s >= 0)
-      v = static_cast<int128>(m) << s;
-    else if (s > -64)
-      v = static_cast<int128>(m >> -s);
-    const int128 sign = -static_cast<int128>(bits >> 63);
-    return (v ^ sign) - sign;
+    __extension__ using uint128 = unsigned __int128;
+    const double y = std::fabs(x) * scale;
+    const auto h = static_cast<std::int64_t>(y * 0x1.0p-63);
+    const auto l = static_cast<std::int64_t>(y - static_cast<double>(h) * 0x1.0p63);
+    // h 2^63 + l in two words: l < 2^63 fills the low word below h's lowest bit (no carry).
+    const auto uh = static_cast<std::uint64_t>(h);
+    const uint128 v =
+        (static_cast<uint128>(uh >> 1) << 64) | ((uh << 63) | static_cast<std::uint64_t>(l));
+    const uint128 sign = uint128{0} - (std::bit_cast<std::uint64_t>(x) >> 63);
+    return static_cast<int128>((v ^ sign) - sign);
   }
   // The value of a sum of the one term x ({FixedSum s; s.add(x); s.value()}), without the round
   // trip through the integer where it changes nothing: for |x| >= 2^-28 the last bit of x is worth
