@@ -144,6 +144,16 @@ TEST(FixedPoint, SumsAreExactAndOrderIndependent) {
   FixedSum bad;
   bad.add(std::nan(""));
   EXPECT_TRUE(std::isnan(bad.value()));
+  // A finite term beyond the range counts as ±2^46 (saturated), an infinite one makes the sum NaN.
+  FixedSum big, cancel, infinite;
+  big.add(1e20);
+  big.add(-0x1.0p45);
+  EXPECT_EQ(big.value(), 0x1.0p45);
+  cancel.add(-1e300);
+  cancel.add(0x1.0p46);
+  EXPECT_EQ(cancel.value(), 0.0);
+  infinite.add(-std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(std::isnan(infinite.value()));
 }
 
 }  // namespace
