@@ -78,6 +78,10 @@ struct MeshWorld {
   // against the spheres near them every step, and sorting their corners each time was 8 % of the
   // peers' sphere hopper. Empty for a mesh that moves.
   std::vector<CornerOrder> corner_orders;
+  // World to body frame, p_body = to_body p + to_body_shift: the body's tree is queried in its
+  // frame by every pair it is in (kept here, not rebuilt from the orientation by each pair).
+  Mat3 to_body = Mat3::identity();
+  Vec3 to_body_shift{};
 };
 
 struct PatchOut {
@@ -337,6 +341,8 @@ struct World::Impl {
     MeshWorld& w = mesh_world[id];
     const Mat3 r = to_matrix(states[id].orientation);
     const Vec3 x = states[id].position;
+    w.to_body = transpose(r);
+    w.to_body_shift = -(w.to_body * x);
     for (std::size_t i = 0; i < vertices.size(); ++i) w.vertices[i] = r * vertices[i] + x;
     for (std::size_t t = 0; t < triangles.size(); ++t) {
       const auto& tri = triangles[t];
@@ -1049,17 +1055,17 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   if (kinds[c.a] == BodyKind::sphere) {
     // Sphere against the triangles of mesh b near it: query b's tree in b's body frame.
     const Aabb box = grown(sphere_bounds(sa.position, radii[c.a]), box_margin);
-    const Mat3 rt = transpose(to_matrix(sb.orientation));
-    const Aabb local = transformed(box, rt, -(rt * sb.position));
-    ts.triangles.clear();
     const MeshWorld& mw = mesh_world[c.b];
+    const Mat3& rt = mw.to_body;
+    const Aabb local = transformed(box, rt, mw.to_body_shift);
+    ts.triangles.clear();
     std::size_t kept = 0;
     if (motions[c.b] == Motion::fixed && settings.triangle_cache) {
       // A fixed mesh: the tree hits of a box grown by the slack, kept while the sphere stays
       // within half of it. The current query box lies inside that box (with room to spare for
       // round-off), so the hits whose boxes overlap the current query are the tree's own hits.
       const std::vector<std::uint32_t>& hits =
-          cached_triangles(k, sa.position, radii[c.a], rt, -(rt * sb.position), c.b, ts);
+          cached_triangles(k, sa.position, radii[c.a], rt, mw.to_body_shift, c.b, ts);
       const std::vector<Aabb>& lb = body_local_boxes(c.b);
       for (std::uint32_t t : hits)
         if (overlaps(lb[t], local) && overlaps(mw.triangle_boxes[t], box))
@@ -1083,8 +1089,8 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     const MeshWorld& ws = mesh_world[scan];
     const MeshWorld& wt = mesh_world[tree];
     const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
-    const Mat3 rt = transpose(to_matrix(states[tree].orientation));
-    const Vec3 tt = -(rt * states[tree].position);
+    const Mat3& rt = wt.to_body;
+    const Vec3& tt = wt.to_body_shift;
     // Reused from an earlier step while the bodies have moved less than the slack, else searched
     // with every threshold raised by it (when the cache is on) and kept.
     PairCache& cache = pair_cache[k];
