@@ -94,11 +94,6 @@ ContactParams mix(const Material& a, const Material& b) {
   return p;
 }
 
-std::size_t MaterialTable::slot(std::uint32_t a, std::uint32_t b) {
-  const std::size_t lo = std::min(a, b), hi = std::max(a, b);
-  return hi * (hi + 1) / 2 + lo;
-}
-
 Result<std::uint32_t> MaterialTable::add(Material material) {
   if (auto r = validate(material); !r) return r.error();
   if (find(material.name)) {
@@ -131,11 +126,6 @@ Result<void> MaterialTable::set_pair(std::uint32_t a, std::uint32_t b,
 bool MaterialTable::is_override(std::uint32_t a, std::uint32_t b) const {
   assert(a < size() && b < size());
   return overridden_[slot(a, b)];
-}
-
-const ContactParams& MaterialTable::pair(std::uint32_t a, std::uint32_t b) const {
-  assert(a < size() && b < size());
-  return pairs_[slot(a, b)];
 }
 
 std::optional<std::uint32_t> MaterialTable::find(std::string_view name) const {

@@ -261,8 +261,35 @@ struct NarrowPhaseScratch {
 // d = |c_A − c_B| − (R_A + R_B), point = (c_A + c_B)/2 + n (R_B − R_A)/2. Swapping A and B
 // negates the normal and keeps the point and distance, bit for bit; mirroring both inputs in a
 // coordinate plane mirrors the output bit for bit. Coincident centres: normal +z (degenerate).
-bool sphere_sphere(const Vec3& centre_a, double radius_a, const Vec3& centre_b, double radius_b,
-                   double range, PatchGeometry& out);
+// Inline: the world calls it for every sphere pair of its Verlet list.
+inline bool sphere_sphere(const Vec3& centre_a, double radius_a, const Vec3& centre_b,
+                          double radius_b, double range, PatchGeometry& out) {
+  // Every operation is componentwise or symmetric in A and B, so the results are exactly
+  // antisymmetric under the swap (a − b = −(b − a) in IEEE arithmetic; R_A + R_B = R_B + R_A;
+  // (−n)·(−s) = n·s) and exactly equivariant under x -> −x (rounding is sign-symmetric).
+  const Vec3 delta = centre_a - centre_b;
+  // Most Verlet-list pairs are apart: the squared distance rejects them before the square root.
+  // Beyond a reach 1e-12 larger than R_A + R_B + range, the square (within 3 eps of |Δ|²), the
+  // root (within eps) and the sums (within eps of R_A + R_B) put d at or above the range by a
+  // margin a billion times their round-off, so only pairs the test below rejects are rejected
+  // here (a NaN fails this comparison and goes on to it). Symmetric in A and B, and in x -> −x.
+  const double reach = (radius_a + radius_b + range) * (1.0 + 1e-12);
+  if (dot(delta, delta) > reach * reach) return false;
+  const double length = norm(delta);
+  const double d = length - (radius_a + radius_b);
+  if (!(d < range)) return false;
+  const Vec3 n = length > 0.0 ? delta / length : Vec3{0.0, 0.0, 1.0};
+  out = PatchGeometry{};
+  out.normal = n;
+  out.distance = d;
+  out.force_distance = d;
+  // Midway between the surface points c_A − R_A n and c_B + R_B n: in the gap, d/2 off each.
+  out.point = 0.5 * (centre_a + centre_b) + n * (0.5 * (radius_b - radius_a));
+  out.area = 0.0;
+  out.elements = 1;
+  out.previous = -1;
+  return true;
+}
 
 // A sphere (A) against the candidate triangles of a mesh (B). Appends patches to `out`. Each
 // patch is one local minimum of the sphere–surface distance: its element of minimum d, point

@@ -21,6 +21,8 @@
 // coefficients dimensionless, angular speeds rad/s.
 #pragma once
 
+#include <algorithm>
+#include <cassert>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -97,7 +99,10 @@ class MaterialTable {
 
   // The constants of the pair (a, b), O(1). pair(a, b) and pair(b, a) are the same object.
   // Precondition (asserted): both ids are < size().
-  const ContactParams& pair(std::uint32_t a, std::uint32_t b) const;
+  const ContactParams& pair(std::uint32_t a, std::uint32_t b) const {
+    assert(a < size() && b < size());
+    return pairs_[slot(a, b)];
+  }
 
   // The id of the material with this name, if any.
   std::optional<std::uint32_t> find(std::string_view name) const;
@@ -107,7 +112,10 @@ class MaterialTable {
 
  private:
   // Both (a, b) and (b, a) index the same entry of the packed lower triangle.
-  static std::size_t slot(std::uint32_t a, std::uint32_t b);
+  static std::size_t slot(std::uint32_t a, std::uint32_t b) {
+    const std::size_t lo = std::min(a, b), hi = std::max(a, b);
+    return hi * (hi + 1) / 2 + lo;
+  }
 
   std::vector<Material> materials_;
   std::vector<ContactParams> pairs_;  // packed lower triangle, slot(a, b)
