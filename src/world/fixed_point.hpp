@@ -61,16 +61,31 @@ class FixedSum {
     return static_cast<int128>((v ^ sign) - sign);
   }
   // The value of a sum of the one term x ({FixedSum s; s.add(x); s.value()}), without the round
-  // trip through the integer where it changes nothing: for |x| >= 2^-28 the last bit of x is worth
-  // at least 2^-80, so x 2^80 is an integer (no truncation), of at most 53 bits (converted back
-  // exactly), and below the limit nothing saturates: the value is x. Others (zeros, whose sign the
-  // integer drops, tiny, huge and non-finite terms) take the round trip.
+  // trip through the integer where it changes nothing: for x on the grid (on_grid below) the
+  // integer is x 2^80 without truncation, converted back exactly: the value is x. Others (zeros,
+  // whose sign the integer drops, tiny, huge and non-finite terms) take the round trip.
   static double single(double x) {
-    const double a = std::fabs(x);
-    if (a >= 0x1.0p-28 && a < limit) return x;
+    if (on_grid(x)) return x;
     FixedSum s;
     s.add(x);
     return s.value();
+  }
+  // The value of a sum of the two terms a and b, likewise: when both are on the grid (x 2^80 an
+  // integer, below the limit) the integer sum is exact, and its rounding to nearest even is that
+  // of the real a + b, which is what IEEE addition gives (scaling by 2^80 commutes with the
+  // rounding: the sum is 0 or at least 2^-80, far from underflow; an exact 0 is +0 both ways).
+  static double pair(double a, double b) {
+    if (on_grid(a) && on_grid(b)) return a + b;
+    FixedSum s;
+    s.add(a);
+    s.add(b);
+    return s.value();
+  }
+  // 2^-28 <= |x| < 2^46: the last bit of x is worth at least 2^-80, so x 2^80 is an integer of
+  // at most 53 bits, and nothing saturates.
+  static bool on_grid(double x) {
+    const double a = std::fabs(x);
+    return a >= 0x1.0p-28 && a < limit;
   }
   double value() const {
     if (non_finite_) return std::numeric_limits<double>::quiet_NaN();
@@ -114,6 +129,9 @@ struct FixedVec3 {
   Vec3 value() const { return {x.value(), y.value(), z.value()}; }
   static Vec3 single(const Vec3& v) {
     return {FixedSum::single(v.x), FixedSum::single(v.y), FixedSum::single(v.z)};
+  }
+  static Vec3 pair(const Vec3& a, const Vec3& b) {
+    return {FixedSum::pair(a.x, b.x), FixedSum::pair(a.y, b.y), FixedSum::pair(a.z, b.z)};
   }
 };
 

@@ -1594,30 +1594,39 @@ void World::Impl::compute_forces() {
 }
 
 void World::Impl::gather(std::size_t i, Vec3& force, Vec3& torque) const {
-  // A body with one contact (a third of the peers' spheres) sums one term: FixedSum::single gives
-  // the same bits without the integers, and a body with none gets the empty sums' +0.
+  // The terms of entry e: the contact's force (negated for its b) and the body's torque.
+  const auto force_of = [&](std::uint32_t e) {
+    const std::uint32_t entry = gather_entries[e];
+    return entry & 1u ? -contact_force[entry >> 1] : contact_force[entry >> 1];
+  };
+  const auto torque_of = [&](std::uint32_t e) {
+    const std::uint32_t entry = gather_entries[e];
+    return entry & 1u ? contact_torque_b[entry >> 1] : contact_torque_a[entry >> 1];
+  };
+  // A body with one or two contacts (a third of the peers' spheres) sums one or two terms:
+  // FixedSum::single and FixedSum::pair give the same bits mostly without the integers, and a
+  // body with none gets the empty sums' +0.
   const std::uint32_t begin = i + 1 < gather_offsets.size() ? gather_offsets[i] : 0;
   const std::uint32_t end = i + 1 < gather_offsets.size() ? gather_offsets[i + 1] : 0;
-  if (end - begin <= 1) {
-    force = torque = Vec3{0.0, 0.0, 0.0};
-    if (begin == end) return;
-    const std::uint32_t entry = gather_entries[begin];
-    const std::size_t k = entry >> 1;
-    force = FixedVec3::single(entry & 1u ? -contact_force[k] : contact_force[k]);
-    torque = FixedVec3::single(entry & 1u ? contact_torque_b[k] : contact_torque_a[k]);
-    return;
+  switch (end - begin) {
+    case 0:
+      force = torque = Vec3{0.0, 0.0, 0.0};
+      return;
+    case 1:
+      force = FixedVec3::single(force_of(begin));
+      torque = FixedVec3::single(torque_of(begin));
+      return;
+    case 2:
+      force = FixedVec3::pair(force_of(begin), force_of(begin + 1));
+      torque = FixedVec3::pair(torque_of(begin), torque_of(begin + 1));
+      return;
+    default:
+      break;
   }
   FixedVec3 f, t;
   for (std::uint32_t e = begin; e < end; ++e) {
-    const std::uint32_t entry = gather_entries[e];
-    const std::size_t k = entry >> 1;
-    if (entry & 1u) {
-      f.add(-contact_force[k]);
-      t.add(contact_torque_b[k]);
-    } else {
-      f.add(contact_force[k]);
-      t.add(contact_torque_a[k]);
-    }
+    f.add(force_of(e));
+    t.add(torque_of(e));
   }
   force = f.value();
   torque = t.value();

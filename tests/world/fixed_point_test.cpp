@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "tridem/math/random.hpp"
@@ -17,6 +18,7 @@ namespace tridem {
 namespace {
 
 using int128 = FixedSum::int128;
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 int128 plain(double x) { return static_cast<int128>(x * FixedSum::scale); }
 
@@ -121,6 +123,49 @@ TEST(FixedPoint, SingleTermIsTheSumOfThatTerm) {
   EXPECT_EQ(wrong, 0) << "of " << xs.size();
   EXPECT_GT(shortcut, 20000);  // the binades 2^-28 .. 2^46 (74 of 1141)
   EXPECT_TRUE(std::isnan(FixedSum::single(std::numeric_limits<double>::quiet_NaN())));
+}
+
+TEST(FixedPoint, PairOfTermsIsTheSumOfThoseTerms) {
+  // FixedSum::pair(a, b), the gather's shortcut for a body with two contacts, against the sum of
+  // the two terms: the same bits for pairs of every magnitude (one random binade each, from below
+  // the 2^-80 grid to beyond the limit, both signs), pairs that cancel to a few bits or exactly,
+  // pairs whose sum is a tie between two doubles (b a half unit of a's last place, so the
+  // rounding to even decides), and zeros, infinities and NaN with a term on the grid.
+  Random rng(17);
+  auto term = [&] {
+    const double x = std::ldexp(rng.uniform(1.0, 2.0), static_cast<int>(rng.uniform(-90.0, 50.99)));
+    return rng.uniform() < 0.5 ? -x : x;
+  };
+  std::vector<std::pair<double, double>> pairs;
+  for (int k = 0; k < 200000; ++k) {
+    const double a = term();
+    pairs.push_back({a, term()});
+    pairs.push_back({a, -a * (1.0 + 0x1.0p-40 * rng.uniform(-1.0, 1.0))});  // near cancellation
+    pairs.push_back({a, -a});
+    const double ulp = std::nextafter(std::fabs(a), kInf) - std::fabs(a);
+    pairs.push_back({a, 0.5 * ulp});  // a tie when both are on the grid
+    pairs.push_back({a, 1.5 * ulp});
+  }
+  for (const double a : {0x1.0p-20, -3.0, 0x1.fffffffffffffp45})
+    for (const double b : {0.0, -0.0, kInf, -kInf, std::nan(""), 0x1.0p-29, 0x1.0p46})
+      pairs.push_back({a, b}), pairs.push_back({b, a});
+  pairs.push_back({-0.0, -0.0});
+  int wrong = 0, shortcut = 0, ties = 0;
+  for (const auto& [a, b] : pairs) {
+    FixedSum s;
+    s.add(a);
+    s.add(b);
+    const double fast = FixedSum::pair(a, b), sum = s.value();
+    wrong += std::isnan(sum)
+                 ? !std::isnan(fast)
+                 : std::bit_cast<std::uint64_t>(fast) != std::bit_cast<std::uint64_t>(sum);
+    const bool grid = FixedSum::on_grid(a) && FixedSum::on_grid(b);
+    shortcut += grid;
+    ties += grid && a + b != a && (a + b) - a != b;  // rounded: the tie and 1.5-ulp cases
+  }
+  EXPECT_EQ(wrong, 0) << "of " << pairs.size();
+  EXPECT_GT(shortcut, 200000);
+  EXPECT_GT(ties, 20000);
 }
 
 TEST(FixedPoint, SumsAreExactAndOrderIndependent) {
