@@ -931,7 +931,10 @@ const std::vector<std::uint32_t>& World::Impl::cached_triangles(std::uint32_t k,
         prev.mesh_pose.orientation == pose.orientation) {
       std::swap(cur.triangles, prev.triangles);  // each previous entry serves one candidate
       cur.centre = prev.centre;
-      cur.mesh_pose = prev.mesh_pose;
+      // Field by field: as one 56-byte struct copy GCC emits `rep movsl` here, whatever the
+      // memcpy strategy, and its start-up was 2 % of the peers' sphere step.
+      cur.mesh_pose.position = prev.mesh_pose.position;
+      cur.mesh_pose.orientation = prev.mesh_pose.orientation;
       cur.valid = true;
       ++ts.cached;
       return cur.triangles;
