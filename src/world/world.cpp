@@ -74,14 +74,24 @@ struct MeshWorld {
   std::span<Aabb> triangle_boxes;
   Aabb box = empty_aabb();
   std::size_t vertex_begin = 0, box_begin = 0;  // the slots' offsets in the pools
-  // A fixed mesh's canonical corner orders (MeshView::corner_orders): its triangles are measured
-  // against the spheres near them every step, and sorting their corners each time was 8 % of the
-  // peers' sphere hopper. Empty for a mesh that moves.
+  std::uint32_t obstacle = kNoObstacle;         // its ObstacleGeometry, for a mesh not free
+  static constexpr std::uint32_t kNoObstacle = 0xffffffffu;
+};
+
+// World to body frame of a mesh: p_body = rotation p + shift.
+struct BodyFrame {
+  Mat3 rotation = Mat3::identity();
+  Vec3 shift{};
+};
+
+// What an obstacle's mesh keeps beside its world geometry (set with it; kept apart from MeshWorld,
+// which every body has, spheres too). Every particle near an obstacle queries its tree in its
+// frame each step, and the spheres near a fixed mesh measure its triangles in their canonical
+// corner orders (MeshView::corner_orders; sorting the corners at every query was 8 % of the
+// peers' sphere hopper). The orders are kept for a fixed mesh only: a kinematic one moves.
+struct ObstacleGeometry {
+  BodyFrame to_body;
   std::vector<CornerOrder> corner_orders;
-  // World to body frame, p_body = to_body p + to_body_shift: the body's tree is queried in its
-  // frame by every pair it is in (kept here, not rebuilt from the orientation by each pair).
-  Mat3 to_body = Mat3::identity();
-  Vec3 to_body_shift{};
 };
 
 struct PatchOut {
@@ -240,7 +250,8 @@ struct World::Impl {
   std::vector<BodyState> states;
   std::vector<BodyInertia> inertias;
   std::vector<Vec3> forces, torques;
-  std::vector<MeshWorld> mesh_world;  // one per body (empty for spheres)
+  std::vector<MeshWorld> mesh_world;                // one per body (empty for spheres)
+  std::vector<ObstacleGeometry> obstacle_geometry;  // by MeshWorld::obstacle
   std::vector<Vec3> world_vertex_pool;
   std::vector<Aabb> world_box_pool;
   // The body-frame vertices and triangles of the free bodies' shapes (their principal meshes),
@@ -341,19 +352,28 @@ struct World::Impl {
     MeshWorld& w = mesh_world[id];
     const Mat3 r = to_matrix(states[id].orientation);
     const Vec3 x = states[id].position;
-    w.to_body = transpose(r);
-    w.to_body_shift = -(w.to_body * x);
     for (std::size_t i = 0; i < vertices.size(); ++i) w.vertices[i] = r * vertices[i] + x;
     for (std::size_t t = 0; t < triangles.size(); ++t) {
       const auto& tri = triangles[t];
       w.triangle_boxes[t] =
           bounds(Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]});
     }
-    w.corner_orders.clear();
-    if (motions[id] == Motion::fixed)
-      for (const auto& tri : triangles)
-        w.corner_orders.push_back(mirror_canonical_order(
-            Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]}));
+    if (motions[id] != Motion::free) {
+      // Made here on the body's first update (adding it, serial); a kinematic mesh's later
+      // updates, in the threads, only rewrite its own entry.
+      if (w.obstacle == MeshWorld::kNoObstacle) {
+        w.obstacle = static_cast<std::uint32_t>(obstacle_geometry.size());
+        obstacle_geometry.emplace_back();
+      }
+      ObstacleGeometry& o = obstacle_geometry[w.obstacle];
+      o.to_body.rotation = transpose(r);
+      o.to_body.shift = -(o.to_body.rotation * x);
+      o.corner_orders.clear();
+      if (motions[id] == Motion::fixed)
+        for (const auto& tri : triangles)
+          o.corner_orders.push_back(mirror_canonical_order(
+              Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]}));
+    }
     // The union of the triangles' boxes, in scalars that stay in registers: merged() into w.box
     // at every triangle, it was stored and reloaded at every triangle (the box stores may alias
     // it), and merged() into a local Aabb it was spilled to the stack and reloaded in halves,
@@ -372,7 +392,16 @@ struct World::Impl {
   }
   MeshView view(BodyId id) const {
     const MeshWorld& w = mesh_world[id];
-    return {w.vertices, body_mesh(id).triangles, w.triangle_boxes, w.corner_orders};
+    std::span<const CornerOrder> orders;
+    if (w.obstacle != MeshWorld::kNoObstacle) orders = obstacle_geometry[w.obstacle].corner_orders;
+    return {w.vertices, body_mesh(id).triangles, w.triangle_boxes, orders};
+  }
+  // The world-to-body frame of mesh `id`: an obstacle's as kept, a particle's from its pose.
+  BodyFrame to_body_frame(BodyId id) const {
+    const MeshWorld& w = mesh_world[id];
+    if (w.obstacle != MeshWorld::kNoObstacle) return obstacle_geometry[w.obstacle].to_body;
+    const Mat3 rt = transpose(to_matrix(states[id].orientation));
+    return {rt, -(rt * states[id].position)};
   }
   Aabb body_box(BodyId id) const {
     if (kinds[id] == BodyKind::sphere) return sphere_bounds(states[id].position, radii[id]);
@@ -1059,8 +1088,9 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     // Sphere against the triangles of mesh b near it: query b's tree in b's body frame.
     const Aabb box = grown(sphere_bounds(sa.position, radii[c.a]), box_margin);
     const MeshWorld& mw = mesh_world[c.b];
-    const Mat3& rt = mw.to_body;
-    const Aabb local = transformed(box, rt, mw.to_body_shift);
+    const BodyFrame frame = to_body_frame(c.b);
+    const Mat3& rt = frame.rotation;
+    const Aabb local = transformed(box, rt, frame.shift);
     ts.triangles.clear();
     std::size_t kept = 0;
     if (motions[c.b] == Motion::fixed && settings.triangle_cache) {
@@ -1068,7 +1098,7 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
       // within half of it. The current query box lies inside that box (with room to spare for
       // round-off), so the hits whose boxes overlap the current query are the tree's own hits.
       const std::vector<std::uint32_t>& hits =
-          cached_triangles(k, sa.position, radii[c.a], rt, mw.to_body_shift, c.b, ts);
+          cached_triangles(k, sa.position, radii[c.a], rt, frame.shift, c.b, ts);
       const std::vector<Aabb>& lb = body_local_boxes(c.b);
       for (std::uint32_t t : hits)
         if (overlaps(lb[t], local) && overlaps(mw.triangle_boxes[t], box))
@@ -1092,8 +1122,9 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     const MeshWorld& ws = mesh_world[scan];
     const MeshWorld& wt = mesh_world[tree];
     const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
-    const Mat3& rt = wt.to_body;
-    const Vec3& tt = wt.to_body_shift;
+    const BodyFrame frame = to_body_frame(tree);
+    const Mat3& rt = frame.rotation;
+    const Vec3& tt = frame.shift;
     // Reused from an earlier step while the bodies have moved less than the slack, else searched
     // with every threshold raised by it (when the cache is on) and kept.
     PairCache& cache = pair_cache[k];
