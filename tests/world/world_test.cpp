@@ -57,6 +57,48 @@ TEST(World, RefusesBadBodiesWithAMessage) {
   EXPECT_FALSE(w.add_mesh(99, d).has_value());
 }
 
+TEST(World, AKinematicPlateHitsASphereAsTheSphereHitsTheSamePlateFixed) {
+  // Galilean invariance, the oracle for a moving obstacle: a plate (kinematic, velocity u, not
+  // at the origin) striking a sphere at rest must give the sphere, relative to the plate, the
+  // motion it gets striking the fixed plate with velocity −u. Without gravity, u oblique (the
+  // friction acts too); 0.08 s covers the approach (0.04 s) and the whole impact (1.7 ms). The
+  // two runs differ only in the round-off of their absolute coordinates (~1e-17 m at 0.1 m),
+  // which the impact's steps amplify to 1e-14 m and 1.4e-13 m/s (measured); the tolerance of
+  // 1e-11 m and m/s leaves a hundredfold margin. The sphere queries the moving plate's tree in the
+  // plate's frame: with a frame kept from an earlier step it misses the plate altogether.
+  const Vec3 u{0.3, 0.1, 1.0};
+  const Vec3 centre{0.0, 0.01, 0.05};
+  struct Run {
+    Vec3 position, velocity;
+  };
+  auto run = [&](bool kinematic) {
+    WorldSettings s;
+    s.gravity = {0, 0, 0};
+    s.dt = 2e-5;
+    s.energy_blowup_factor = 0;  // the plate does work: the sphere's energy comes from nothing
+    World w = test::make_world(s);
+    auto shape = w.add_mesh_shape(value(make_box({0.2, 0.2, 0.02}, 2)), "plate");
+    EXPECT_TRUE(shape.has_value());
+    BodyDesc d;
+    d.name = "plate";
+    d.motion = kinematic ? Motion::kinematic : Motion::fixed;
+    d.position = {-0.05, 0.02, -0.01};  // its top face in z = 0
+    if (kinematic) d.velocity = u;
+    auto plate = w.add_mesh(*shape, d);
+    EXPECT_TRUE(plate.has_value());
+    const BodyId ball = add_sphere(w, 0.01, centre, kinematic ? Vec3{} : -u);
+    std::string trouble;
+    while (w.time() < 0.08 && trouble.empty()) trouble = w.step().message;
+    EXPECT_EQ(trouble, "");
+    const Vec3 moved = kinematic ? w.time() * u : Vec3{};
+    return Run{w.state(ball).position - moved, w.state(ball).velocity - (kinematic ? u : Vec3{})};
+  };
+  const Run moving = run(true), fixed = run(false);
+  EXPECT_GT(fixed.velocity.z, 0.5);  // it bounced (0.75 m/s: restitution ~0.73 at ζ = 0.1)
+  EXPECT_LT(distance(moving.position, fixed.position), 1e-11);
+  EXPECT_LT(distance(moving.velocity, fixed.velocity), 1e-11);
+}
+
 TEST(World, FreeFallMatchesTheIntegratorsClosedForm) {
   // Semi-implicit Euler under constant g: v_n = v0 + n dt g exactly and
   // x_n = x0 + n dt v0 + g dt² n(n+1)/2, to the round-off of n additions (n eps |x|).
