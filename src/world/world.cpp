@@ -279,6 +279,9 @@ struct World::Impl {
 
   // Contacts: sorted by (min id, max id) of their pair, then by the narrow phase's order.
   std::vector<Contact> contacts, previous_contacts;
+  // pair_key of each contact's bodies, beside them: the narrow phase's merge walk reads the last
+  // step's keys in a row of 8-byte entries instead of one line of each 200-byte contact.
+  std::vector<std::uint64_t> contact_keys, previous_contact_keys;
   std::vector<std::int32_t> patch_previous;  // per new contact: index into previous_contacts
   std::vector<ThreadScratch> scratch;
   WorkShares pair_shares;  // the narrow phase's pairs, handed out to its threads
@@ -1368,6 +1371,7 @@ void World::Impl::narrow_phase() {
   const int nt = thread_count();
   // The last step's contacts become the memory that this step's patches are matched against.
   std::swap(contacts, previous_contacts);
+  std::swap(contact_keys, previous_contact_keys);
   for (ThreadScratch& ts : scratch) {
     ts.out.clear();
     ts.tested = ts.culled = ts.cached = ts.cached_pairs = 0;
@@ -1391,12 +1395,10 @@ void World::Impl::narrow_phase() {
     std::size_t j = 0, q = 0;
     for (std::size_t k = 0; k < candidates.size(); ++k) {
       const std::uint64_t kk = plane_keys[k];
-      const auto contact_key = [&](std::size_t i) {
-        return pair_key({previous_contacts[i].a, previous_contacts[i].b});
-      };
-      while (j < previous_contacts.size() && contact_key(j) < kk) ++j;
+      const std::size_t np = previous_contact_keys.size();
+      while (j < np && previous_contact_keys[j] < kk) ++j;
       std::size_t e = j;
-      while (e < previous_contacts.size() && contact_key(e) == kk) ++e;
+      while (e < np && previous_contact_keys[e] == kk) ++e;
       previous_range[k] = {static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(e)};
       j = e;
       while (q < previous_plane_keys.size() && previous_plane_keys[q] < kk) ++q;
@@ -1465,8 +1467,12 @@ void World::Impl::narrow_phase() {
   for (std::size_t k = 0; k < candidates.size(); ++k) patch_offsets[k + 1] += patch_offsets[k];
   const std::size_t total = patch_offsets[candidates.size()];
   contacts.resize(total);
+  contact_keys.resize(total);
   patch_previous.resize(total);
-#pragma omp parallel num_threads(static_cast <int>(scratch.size())) if (total >= kParallelItems)
+  // In threads from 2048 patches: below, the threads' region cost more than the ~20 ns a patch
+  // takes (the peers' 846 sphere patches: 0.028 ms on 2 threads, 0.019 on one), and the serial
+  // contact update then reads contacts one core wrote (0.012 → 0.006 ms).
+#pragma omp parallel num_threads(static_cast <int>(scratch.size())) if (total >= 4 * kParallelItems)
   {
     // With the region's threads one per scratch (or one thread for all when it is serial).
     const auto t0 = static_cast<std::size_t>(omp_get_thread_num());
@@ -1493,6 +1499,7 @@ void World::Impl::narrow_phase() {
         ct.local_normal = rotate(to_b, ct.normal);
         ct.local_point = rotate(to_b, ct.point - states[c.b].position);
         patch_previous[slot] = po.patch.previous;
+        contact_keys[slot] = plane_keys[po.pair];
       }
     }
   }
@@ -2039,6 +2046,8 @@ Result<void> World::restore_state(const unsigned char* data, std::size_t size) {
   w.states = std::move(states);
   w.active = std::move(active);
   w.contacts = std::move(contacts);
+  w.contact_keys.clear();
+  for (const Contact& c : w.contacts) w.contact_keys.push_back(Impl::pair_key({c.a, c.b}));
   w.previous_contacts.clear();
   if (started) {
     if (!w.started) w.start();
