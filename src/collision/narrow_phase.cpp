@@ -607,20 +607,19 @@ bool have_boxes(const MeshView& m) {
   return !m.triangle_boxes.empty() && m.triangle_boxes.size() == m.triangles.size();
 }
 
-// Where p lies against the plane of t, whose area normal (pointing to the front) is n, for a
-// triangle whose normal is not noise (the sine of its angle at a above 1e-4: its direction good
-// to ~1e-12); `unknown` otherwise. `far`: more than `limit` in front, and so is every point of t
+// Where p lies against the plane of t, whose area normal (pointing to the front) is n (tp's
+// area normal or its negation), for a triangle whose normal is not noise (tp.well_shaped);
+// `unknown` otherwise. `far`: more than `limit` in front, and so is every point of t
 // (its distance from p exceeds the limit); `behind`: behind the plane; `near` otherwise. The
 // heights are padded by 1e-9 of the coordinates' size, far above their round-off and that of the
 // closest point (which lies in the plane to ~1e-15 of that size). `plane` gets the height times
 // |n|, |n|² and the pad, which bound the distance from below (see FarTriangle).
 enum class PlaneSide : std::uint8_t { unknown, far, near, behind };
-PlaneSide plane_side(const Vec3& p, const Triangle& t, const Vec3& n, double limit,
-                     FarTriangle& plane) {
-  const Vec3 ab = t.b - t.a, ac = t.c - t.a;
-  const double n2 = norm2(n);
-  if (!(n2 > 1e-8 * norm2(ab) * norm2(ac))) return PlaneSide::unknown;
-  const double size = std::max({max_abs(p), max_abs(t.a), max_abs(t.b), max_abs(t.c)});
+PlaneSide plane_side(const Vec3& p, const Triangle& t, const Vec3& n, const TrianglePlane& tp,
+                     double limit, FarTriangle& plane) {
+  if (!tp.well_shaped) return PlaneSide::unknown;
+  const double n2 = tp.n2;
+  const double size = std::max(max_abs(p), tp.corner_size);
   const double pad = 1e-9 * size;
   const double lim = limit + pad;
   const double h = dot(p - t.a, n);  // |n| × the height
@@ -647,8 +646,7 @@ double claim_distance(const Element& e, const PreviousPatch& p) {
 // order like every sphere–triangle measurement).
 __attribute__((always_inline)) inline double far_distance(const Vec3& centre, const MeshView& mesh,
                                                           const FarTriangle& f) {
-  bool reversed = false;
-  const Triangle tri = mesh.canonical_triangle(f.triangle, reversed);
+  const Triangle tri = mesh.ordered_triangle(f.triangle, mesh.plane(f.triangle).order);
   return norm(centre - closest_point_on_canonical_triangle(centre, tri));
 }
 
@@ -765,6 +763,19 @@ __attribute__((noinline)) void add_behind_elements(const Vec3& centre, double ra
 
 // ---------------------------------------------------------------------------------------------
 
+TrianglePlane triangle_plane(const Triangle& t) {
+  TrianglePlane tp;
+  tp.order = mirror_canonical_order(t);
+  const Vec3 v[3] = {t.a, t.b, t.c};
+  const Triangle c{v[tp.order.corner[0]], v[tp.order.corner[1]], v[tp.order.corner[2]]};
+  tp.area_normal = area_normal(c);
+  tp.n2 = norm2(tp.area_normal);
+  const Vec3 ab = c.b - c.a, ac = c.c - c.a;
+  tp.well_shaped = tp.n2 > 1e-8 * norm2(ab) * norm2(ac);
+  tp.corner_size = std::max({max_abs(c.a), max_abs(c.b), max_abs(c.c)});
+  return tp;
+}
+
 void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
                  std::span<const std::uint32_t> candidate_triangles,
                  const NarrowPhaseParams& params, std::span<const PreviousPatch> previous,
@@ -801,13 +812,14 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
     if (boxes && box_gap(sphere_box, mesh.triangle_boxes[t]) > range) continue;
     // On the canonical corner order (mirror_canonical), like closest_point_on_triangle: a sphere
     // and its mirror image against mirror-image triangles get mirror-image elements, bit for bit.
-    bool reversed = false;
-    const Triangle tri = mesh.canonical_triangle(t, reversed);
-    const Vec3 big_n = area_normal(tri);  // of the canonical order: inward when reversed
+    const TrianglePlane tp = mesh.plane(t);
+    const bool reversed = tp.order.reversed;
+    const Triangle tri = mesh.ordered_triangle(t, tp.order);
+    const Vec3& big_n = tp.area_normal;  // of the canonical order: inward when reversed
     FarTriangle plane;
-    const PlaneSide side = params.plane_cull
-                               ? plane_side(centre, tri, reversed ? -big_n : big_n, limit, plane)
-                               : PlaneSide::unknown;
+    const PlaneSide side =
+        params.plane_cull ? plane_side(centre, tri, reversed ? -big_n : big_n, tp, limit, plane)
+                          : PlaneSide::unknown;
     plane.triangle = t;
     if (side == PlaneSide::far) {
       s.far_triangles.push_back(plane);

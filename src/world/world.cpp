@@ -87,11 +87,11 @@ struct BodyFrame {
 // What an obstacle's mesh keeps beside its world geometry (set with it; kept apart from MeshWorld,
 // which every body has, spheres too). Every particle near an obstacle queries its tree in its
 // frame each step, and the spheres near a fixed mesh measure its triangles in their canonical
-// corner orders (MeshView::corner_orders; sorting the corners at every query was 8 % of the
-// peers' sphere hopper). The orders are kept for a fixed mesh only: a kinematic one moves.
+// corner orders with their planes (MeshView::planes; sorting the corners at every query was 8 %
+// of the peers' sphere hopper). The planes are kept for a fixed mesh only: a kinematic one moves.
 struct ObstacleGeometry {
   BodyFrame to_body;
-  std::vector<CornerOrder> corner_orders;
+  std::vector<TrianglePlane> planes;
 };
 
 struct PatchOut {
@@ -371,11 +371,11 @@ struct World::Impl {
       ObstacleGeometry& o = obstacle_geometry[w.obstacle];
       o.to_body.rotation = transpose(r);
       o.to_body.shift = -(o.to_body.rotation * x);
-      o.corner_orders.clear();
+      o.planes.clear();
       if (motions[id] == Motion::fixed)
         for (const auto& tri : triangles)
-          o.corner_orders.push_back(mirror_canonical_order(
-              Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]}));
+          o.planes.push_back(
+              triangle_plane(Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]}));
     }
     // The union of the triangles' boxes, in scalars that stay in registers: merged() into w.box
     // at every triangle, it was stored and reloaded at every triangle (the box stores may alias
@@ -395,9 +395,9 @@ struct World::Impl {
   }
   MeshView view(BodyId id) const {
     const MeshWorld& w = mesh_world[id];
-    std::span<const CornerOrder> orders;
-    if (w.obstacle != MeshWorld::kNoObstacle) orders = obstacle_geometry[w.obstacle].corner_orders;
-    return {w.vertices, body_mesh(id).triangles, w.triangle_boxes, orders};
+    std::span<const TrianglePlane> planes;
+    if (w.obstacle != MeshWorld::kNoObstacle) planes = obstacle_geometry[w.obstacle].planes;
+    return {w.vertices, body_mesh(id).triangles, w.triangle_boxes, planes};
   }
   // The world-to-body frame of mesh `id`: an obstacle's as kept, a particle's from its pose.
   BodyFrame to_body_frame(BodyId id) const {

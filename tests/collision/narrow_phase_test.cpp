@@ -39,21 +39,21 @@ struct Body {
   TriangleMesh mesh;
   std::vector<Aabb> boxes;
 
-  std::vector<CornerOrder> orders;  // the canonical corner orders, as the world keeps them
+  std::vector<TrianglePlane> planes;  // the triangles' planes, as the world keeps them
 
   explicit Body(TriangleMesh m) : mesh(std::move(m)) { update(); }
   void update() {
     boxes.clear();
-    orders.clear();
+    planes.clear();
     for (std::size_t i = 0; i < mesh.triangle_count(); ++i) {
       const Triangle t = mesh.triangle(i);
       boxes.push_back({cwise_min(cwise_min(t.a, t.b), t.c), cwise_max(cwise_max(t.a, t.b), t.c)});
-      orders.push_back(mirror_canonical_order(t));
+      planes.push_back(triangle_plane(t));
     }
   }
   MeshView view() const { return {mesh.vertices, mesh.triangles, boxes}; }
-  // The view of a fixed mesh in a world: with its kept corner orders.
-  MeshView view_with_orders() const { return {mesh.vertices, mesh.triangles, boxes, orders}; }
+  // The view of a fixed mesh in a world: with its kept planes.
+  MeshView view_with_planes() const { return {mesh.vertices, mesh.triangles, boxes, planes}; }
   double min_coordinate(int axis) const {
     double m = mesh.vertices[0][axis];
     for (const Vec3& v : mesh.vertices) m = std::min(m, v[axis]);
@@ -483,12 +483,41 @@ TEST(SphereMesh, SinkingThroughAThinPlateNeverFlips) {
   }
 }
 
-TEST(SphereMesh, PlaneCullAndKeptCornerOrdersChangeNoPatch) {
+TEST(SphereMesh, TrianglePlaneIsOfTheCanonicalCorners) {
+  // triangle_plane's fields, as documented, against their definitions on mirror_canonical's
+  // corners, for random triangles in every corner order and for needles (two corners nearly
+  // equal: not well shaped).
+  Random rng(20261214);
+  int needles = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const Vec3 a = rng.unit_vector() * rng.uniform(0.1, 2.0);
+    const Vec3 b = rng.unit_vector() * rng.uniform(0.1, 2.0);
+    const Vec3 c = k % 4 == 0 ? a + rng.unit_vector() * 1e-7 : rng.unit_vector() * 3.0;
+    for (const Triangle& t : {Triangle{a, b, c}, Triangle{c, b, a}, Triangle{b, c, a}}) {
+      const TrianglePlane tp = triangle_plane(t);
+      bool reversed = false;
+      const Triangle m = mirror_canonical(t, reversed);
+      EXPECT_EQ(tp.order.reversed, reversed);
+      const Vec3 v[3] = {t.a, t.b, t.c};
+      EXPECT_EQ(v[tp.order.corner[0]], m.a);
+      EXPECT_EQ(v[tp.order.corner[1]], m.b);
+      EXPECT_EQ(v[tp.order.corner[2]], m.c);
+      EXPECT_EQ(tp.area_normal, area_normal(m));
+      EXPECT_EQ(tp.n2, norm2(area_normal(m)));
+      EXPECT_EQ(tp.corner_size, std::max({max_abs(m.a), max_abs(m.b), max_abs(m.c)}));
+      EXPECT_EQ(tp.well_shaped, tp.n2 > 1e-8 * norm2(m.b - m.a) * norm2(m.c - m.a));
+      needles += !tp.well_shaped;
+    }
+  }
+  EXPECT_GT(needles, 300);
+}
+
+TEST(SphereMesh, PlaneCullAndKeptPlanesChangeNoPatch) {
   // Skipping the closest point of triangles whose plane alone puts them out of range, and of
   // those with the centre deeper behind their plane than the nearest front triangle is away
   // (unless the memory may keep them), must change nothing, bit for bit: every field of every
-  // patch equal with the cull on and off. Nor must the corner orders a world keeps for a fixed
-  // mesh (MeshView::corner_orders), against sorting the corners at each use. Spheres of
+  // patch equal with the cull on and off. Nor must the triangle planes a world keeps for a fixed
+  // mesh (MeshView::planes), against computing them at each use. Spheres of
   // several sizes near the thick-walled SPEC funnel (the centre is behind the far face's planes,
   // so the skipped triangles' distances may be needed by the side rule), around a granulate
   // (behind a face's plane outside a sharp edge) and around and inside a thin plate, at random
@@ -503,8 +532,8 @@ TEST(SphereMesh, PlaneCullAndKeptCornerOrdersChangeNoPatch) {
       plate(*make_plate(0.1, 0.08, 0.003));
   const Body* bodies[] = {&hopper, &granulate, &plate};
   std::size_t patches = 0, remembered = 0, empty = 0;
-  // The patches of a sphere (radius r) at c with the cull off, on, and on with the kept corner
-  // orders, from the triangles whose boxes meet its box grown by r, with the patches it had at
+  // The patches of a sphere (radius r) at c with the cull off, on, and on with the kept planes,
+  // from the triangles whose boxes meet its box grown by r, with the patches it had at
   // *before as memory (none without): every field the same.
   auto expect_same_patches = [&](const Body& b, double range, double r, const Vec3& c,
                                  const Vec3* before, const std::string& label) {
@@ -516,7 +545,7 @@ TEST(SphereMesh, PlaneCullAndKeptCornerOrdersChangeNoPatch) {
     for (const int config : {0, 1, 2}) {
       NarrowPhaseParams params{range, r};
       params.plane_cull = config > 0;
-      const MeshView view = config == 2 ? b.view_with_orders() : b.view();
+      const MeshView view = config == 2 ? b.view_with_planes() : b.view();
       NarrowPhaseScratch scratch;
       std::vector<PatchGeometry> earlier;
       if (before) sphere_mesh(*before, r, view, tris, params, {}, scratch, earlier);
@@ -524,7 +553,7 @@ TEST(SphereMesh, PlaneCullAndKeptCornerOrdersChangeNoPatch) {
       sphere_mesh(c, r, view, tris, params, prev, scratch, out[config]);
     }
     for (const int config : {1, 2}) {
-      const std::string what = label + (config == 1 ? " (cull)" : " (cull, kept orders)");
+      const std::string what = label + (config == 1 ? " (cull)" : " (cull, kept planes)");
       ASSERT_EQ(out[0].size(), out[config].size())
           << what << describe(out[0]) << describe(out[config]);
       for (std::size_t k = 0; k < out[0].size(); ++k) {

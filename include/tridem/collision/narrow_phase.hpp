@@ -122,25 +122,40 @@ struct NarrowPhaseParams {
   bool plane_cull = true;
 };
 
+// What the sphere–triangle measurement reads of a triangle besides its corners, for its corners
+// in their canonical order (mirror_canonical): that order, the area normal of the ordered corners
+// (inward when the order is reversed), its squared length, whether it is more than noise (the
+// sine of the angle at the first corner above 1e-4: its direction good to ~1e-12), and the largest
+// |coordinate| of the corners. triangle_plane() computes it; the world keeps it for a mesh that
+// does not move (MeshView::planes), whose triangles the spheres near it measure every step.
+struct TrianglePlane {
+  CornerOrder order;
+  bool well_shaped = false;
+  Vec3 area_normal{};
+  double n2 = 0.0;
+  double corner_size = 0.0;
+};
+TrianglePlane triangle_plane(const Triangle& t);
+
 // A mesh placed in the world: world-space vertices and per-triangle world boxes (computed once per
 // step by the world), and the body's topology. triangle_boxes may be empty (then no box pre-test).
-// corner_orders, when not empty, holds each triangle's mirror_canonical_order (kept by the world
-// for a mesh that does not move), else canonical_triangle sorts the corners on every call.
+// planes, when not empty, holds each triangle's triangle_plane (kept by the world for a mesh that
+// does not move), else it is computed at every use: the same values either way.
 struct MeshView {
   std::span<const Vec3> vertices;                           // world frame
   std::span<const std::array<std::uint32_t, 3>> triangles;  // indices into vertices
   std::span<const Aabb> triangle_boxes;                     // world frame, not grown
-  std::span<const CornerOrder> corner_orders;               // empty, or one per triangle
+  std::span<const TrianglePlane> planes;                    // empty, or one per triangle
   Triangle triangle(std::uint32_t t) const {
     const auto& i = triangles[t];
     return {vertices[i[0]], vertices[i[1]], vertices[i[2]]};
   }
-  // The triangle in its canonical corner order (mirror_canonical): the same corners either way.
-  Triangle canonical_triangle(std::uint32_t t, bool& reversed) const {
-    if (corner_orders.empty()) return mirror_canonical(triangle(t), reversed);
+  TrianglePlane plane(std::uint32_t t) const {
+    return planes.empty() ? triangle_plane(triangle(t)) : planes[t];
+  }
+  // The triangle's corners in the order o (its canonical one).
+  Triangle ordered_triangle(std::uint32_t t, const CornerOrder& o) const {
     const auto& i = triangles[t];
-    const CornerOrder& o = corner_orders[t];
-    reversed = o.reversed;
     return {vertices[i[o.corner[0]]], vertices[i[o.corner[1]]], vertices[i[o.corner[2]]]};
   }
 };
