@@ -22,6 +22,18 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 int128 plain(double x) { return static_cast<int128>(x * FixedSum::scale); }
 
+// Appends 200 000 doubles with random significands in [1, 2) and exponents drawn uniformly from
+// [lo, hi) (truncated), then the negation of every value of xs.
+void with_random_binades_and_negations(std::vector<double>& xs, std::uint64_t seed, double lo,
+                                       double hi) {
+  Random rng(seed);
+  for (int k = 0; k < 200000; ++k) {
+    const double mantissa = rng.uniform(1.0, 2.0);
+    xs.push_back(std::ldexp(mantissa, static_cast<int>(rng.uniform(lo, hi))));
+  }
+  for (const double x : std::vector<double>(xs)) xs.push_back(-x);
+}
+
 TEST(FixedPoint, FastConversionIsTheExactTruncation) {
   // Every magnitude the sums see (1e-30 .. 2^46), both signs, and the edges where the integer
   // crosses 2^64 (in units of 2^-80: x = 2^-16) and the truncation of a fraction matter.
@@ -32,13 +44,7 @@ TEST(FixedPoint, FastConversionIsTheExactTruncation) {
                             0x1.0p-28, 0x1.fffffffffffffp-29, 0x1.0000000000001p-28,
                             0x1.fffffffffffffp-81, 0x1.0p-1022, 4.9e-324, 0x1.fffffffffffffp-17,
                             0x1.0000000000001p-16, 1.0, 0x1.fffffffffffffp45, 1e13};
-  Random rng(3);
-  for (int k = 0; k < 200000; ++k) {
-    const double mantissa = rng.uniform(1.0, 2.0);
-    const int exponent = static_cast<int>(rng.uniform(-100.0, 45.99));
-    xs.push_back(std::ldexp(mantissa, exponent));
-  }
-  for (const double x : std::vector<double>(xs)) xs.push_back(-x);
+  with_random_binades_and_negations(xs, 3, -100.0, 45.99);
   int wrong = 0;
   for (const double x : xs) wrong += FixedSum::to_fixed(x) != plain(x) ? 1 : 0;
   EXPECT_EQ(wrong, 0);
@@ -105,13 +111,7 @@ TEST(FixedPoint, SingleTermIsTheSumOfThatTerm) {
                             0x1.0p46,
                             0x1.0p60,
                             std::numeric_limits<double>::infinity()};
-  Random rng(13);
-  for (int k = 0; k < 200000; ++k) {
-    const double mantissa = rng.uniform(1.0, 2.0);
-    const int exponent = static_cast<int>(rng.uniform(-1080.0, 60.99));
-    xs.push_back(std::ldexp(mantissa, exponent));
-  }
-  for (const double x : std::vector<double>(xs)) xs.push_back(-x);
+  with_random_binades_and_negations(xs, 13, -1080.0, 60.99);
   int wrong = 0, shortcut = 0;
   for (const double x : xs) {
     FixedSum s;
