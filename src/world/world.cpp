@@ -1463,15 +1463,16 @@ void World::Impl::narrow_phase() {
   // Gather in candidate order: a candidate's patches start at the sum of the counts of the
   // candidates before it, so each thread writes the patches it found straight to their place
   // (one pair's patches come from one thread, in order): the same list for any thread count,
-  // and each patch is written by the core that computed it.
+  // and (from 2048 patches, below) each patch is written by the core that computed it.
   for (std::size_t k = 0; k < candidates.size(); ++k) patch_offsets[k + 1] += patch_offsets[k];
   const std::size_t total = patch_offsets[candidates.size()];
   contacts.resize(total);
   contact_keys.resize(total);
   patch_previous.resize(total);
-  // In threads from 2048 patches: below, the threads' region cost more than the ~20 ns a patch
-  // takes (the peers' 846 sphere patches: 0.028 ms on 2 threads, 0.019 on one), and the serial
-  // contact update then reads contacts one core wrote (0.012 → 0.006 ms).
+  // In threads from 2048 patches, each patch then written by the core that computed it: below,
+  // the threads' region cost more than the ~20 ns a patch takes (the peers' 846 sphere patches:
+  // 0.028 ms on 2 threads, 0.019 on one), and the serial contact update then reads contacts one
+  // core wrote (0.012 → 0.006 ms).
 #pragma omp parallel num_threads(static_cast <int>(scratch.size())) if (total >= 4 * kParallelItems)
   {
     // With the region's threads one per scratch (or one thread for all when it is serial).
