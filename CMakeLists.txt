@@ -129,6 +129,10 @@ target_link_libraries(tridem INTERFACE tridem_math tridem_geometry tridem_io tri
                                        tridem_contact tridem_dynamics tridem_world tridem_output
                                        tridem_scene)
 add_library(tridem::tridem ALIAS tridem)
+# The headers hold inline arithmetic (Vec3, sphere_sphere, ...) that must round as the library's
+# own code does (SPEC §5): code using tridem compiles it without contracted multiply-adds too,
+# or a caller's inline copy could differ from the library's, and the linker may keep either.
+target_compile_options(tridem INTERFACE -ffp-contract=off)
 # Libraries built with the sanitizers need their runtimes in whatever links them, inside this
 # project (add_link_options) and outside it (the installed tridem::tridem carries the option).
 if(TRIDEM_SANITIZE)

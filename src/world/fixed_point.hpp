@@ -8,9 +8,11 @@
 // bits for any thread count, and exactly mirrored for a mirrored scene (the conversion truncates
 // toward zero, so a negated term converts to the negated integer).
 //
-// Resolution 2^-80 (8.3e-25 in the unit of the term, N or N m); range ±2^46 (7e13), far beyond
-// any physical contact force. Terms beyond the range are saturated (the step reports the body
-// as non-finite or blowing up long before). Relative rounding for a 1e-9 N force: 1e-15.
+// Resolution 2^-80 (8.3e-25 in the unit of the term, N or N m); terms up to ±2^46 (7e13) and
+// sums up to ±2^47, far beyond any physical contact force. A term beyond its range is saturated
+// to ±2^46; a sum beyond its range (two saturated terms of one sign, or three of 5e13) is NaN,
+// like a non-finite term, which the step reports as a non-finite body. Relative rounding for a
+// 1e-9 N force: 1e-15.
 #pragma once
 
 #include <bit>
@@ -26,15 +28,15 @@ class FixedSum {
  public:
   __extension__ using int128 = __int128;  // GCC/Clang extension, exact integer sums
   static constexpr double scale = 0x1.0p80;
-  static constexpr double limit = 0x1.0p46;  // |term| bound, so 2^81 terms still fit in 2^127
+  static constexpr double limit = 0x1.0p46;  // |term| bound: a term is below 2^126 in fixed point
 
   void add(double x) {
     if (!(std::fabs(x) < limit)) [[unlikely]] {  // also catches NaN, which adds nothing
       non_finite_ = non_finite_ || !std::isfinite(x);
-      if (!std::isnan(x)) sum_ += std::signbit(x) ? -limit_fixed : limit_fixed;
+      if (!std::isnan(x)) accumulate(std::signbit(x) ? -limit_fixed : limit_fixed);
       return;
     }
-    sum_ += to_fixed(x);
+    accumulate(to_fixed(x));
   }
   static constexpr int128 limit_fixed = int128{1} << 126;  // to_fixed(limit)
 
@@ -115,8 +117,17 @@ class FixedSum {
   }
 
  private:
+  // sum_ += v, or NaN from now on when the sum leaves (−2^127, 2^127) (signed overflow is
+  // undefined; wrapped, it gave a finite sum of the wrong sign). −2^127 itself counts as out, as
+  // its mirror image 2^127 does: a mirrored sum stays the mirror image.
+  void accumulate(int128 v) {
+    __extension__ using uint128 = unsigned __int128;
+    constexpr auto lowest = static_cast<int128>(uint128{1} << 127);  // −2^127 (modular, C++20)
+    non_finite_ |= __builtin_add_overflow(sum_, v, &sum_) || sum_ == lowest;
+  }
+
   int128 sum_ = 0;
-  bool non_finite_ = false;
+  bool non_finite_ = false;  // a non-finite term, or a sum beyond the range: value() is NaN
 };
 
 struct FixedVec3 {

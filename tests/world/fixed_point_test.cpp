@@ -189,8 +189,10 @@ TEST(FixedPoint, SumsAreExactAndOrderIndependent) {
   FixedSum bad;
   bad.add(std::nan(""));
   EXPECT_TRUE(std::isnan(bad.value()));
-  // A finite term beyond the range counts as ±2^46 (saturated), an infinite one makes the sum NaN.
-  FixedSum big, cancel, infinite;
+  // A finite term beyond the range counts as ±2^46 (saturated), an infinite one makes the sum NaN,
+  // and so does a sum beyond ±2^47 (it would overflow the 128 bits): two saturated terms of one
+  // sign, or three terms of 5e13; two terms just below the limit still sum exactly.
+  FixedSum big, cancel, infinite, two_saturated, three, two_below;
   big.add(1e20);
   big.add(-0x1.0p45);
   EXPECT_EQ(big.value(), 0x1.0p45);
@@ -199,6 +201,15 @@ TEST(FixedPoint, SumsAreExactAndOrderIndependent) {
   EXPECT_EQ(cancel.value(), 0.0);
   infinite.add(-std::numeric_limits<double>::infinity());
   EXPECT_TRUE(std::isnan(infinite.value()));
+  two_saturated.add(-1e20);
+  two_saturated.add(-1e20);
+  EXPECT_TRUE(std::isnan(two_saturated.value()));
+  EXPECT_TRUE(std::isnan(FixedSum::pair(1e20, 1e20)));
+  for (int k = 0; k < 3; ++k) three.add(5e13);
+  EXPECT_TRUE(std::isnan(three.value()));
+  two_below.add(0x1.fffffffffffffp45);
+  two_below.add(0x1.fffffffffffffp45);
+  EXPECT_EQ(two_below.value(), 0x1.fffffffffffffp46);
 }
 
 }  // namespace
