@@ -1059,11 +1059,15 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   if (kinds[c.a] == BodyKind::sphere && kinds[c.b] == BodyKind::sphere) {
     // Two spheres: one patch at most, which continues the pair's last one if it had one (the
     // last patch's geometry is not needed).
-    PatchGeometry p;
-    if (sphere_sphere(sa.position, radii[c.a], sb.position, radii[c.b], eps, p)) {
-      p.previous = lo == hi ? -1 : first_previous;
-      ts.out.push_back({k, p});
+    // Written in place (taken back when apart): a local patch copied in was read back in 8-byte
+    // words just after its 4-byte fields were stored, a store-forwarding stall per contact.
+    PatchOut& po = ts.out.emplace_back();
+    po.pair = k;
+    if (!sphere_sphere(sa.position, radii[c.a], sb.position, radii[c.b], eps, po.patch)) {
+      ts.out.pop_back();
+      return;
     }
+    po.patch.previous = lo == hi ? -1 : first_previous;
     return;
   }
   ts.previous.clear();
