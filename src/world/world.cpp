@@ -273,7 +273,14 @@ struct World::Impl {
   std::vector<double> particle_radii;
   std::unique_ptr<BroadPhase> broad;
   std::vector<Candidate> candidates;
-  std::vector<Candidate> obstacle_candidates, merged_candidates;  // scratch of broad_phase
+  std::vector<Candidate> obstacle_candidates;  // scratch of broad_phase
+  // The candidates among particles, oriented and in order: they change only when the Verlet list
+  // is rebuilt or a body is added or removed, so broad_phase() keeps them between steps. Valid
+  // while the list's rebuild count and active_version are the ones recorded here.
+  std::vector<Candidate> particle_candidates;
+  std::uint64_t particle_candidates_rebuild = 0, particle_candidates_version = 0;
+  // Bumped whenever a body is added, removed or restored (the active flags change).
+  std::uint64_t active_version = 1;
   // Scratch of narrow_phase: by candidate, its patch count, then (prefix sums) its first patch.
   std::vector<std::uint32_t> patch_offsets;
 
@@ -420,6 +427,7 @@ struct World::Impl {
     kinds.push_back(kind);
     motions.push_back(desc.motion);
     active.push_back(1);
+    ++active_version;
     body_material.push_back(desc.material);
     body_shape.push_back(shape);
     radii.push_back(radius);
@@ -785,6 +793,7 @@ void World::Impl::start() {
   const double eps = settings.contact_range;
   const double skin = settings.skin > 0 ? settings.skin : (eps > 0 ? eps : 0.1 * r_min);
   broad = std::make_unique<BroadPhase>(skin > 0 ? skin : 1e-3, eps);
+  ++active_version;  // a new list: the kept particle pairs are not its
   penetration_limit =
       settings.penetration_limit > 0 ? settings.penetration_limit : eps + 0.25 * r_min;
   box_margin = eps > 0 ? eps : 0.05 * r_min;
@@ -854,16 +863,31 @@ void World::Impl::broad_phase() {
   // Candidates in a canonical order: particle pairs in ascending (a, b), then every particle
   // against the obstacles whose box it may touch. Orientation of a pair: a sphere is always a;
   // otherwise the lower id is a.
-  candidates.clear();
   obstacle_candidates.clear();
   auto oriented = [&](BodyId i, BodyId j) {
     const bool swap = (kinds[i] == BodyKind::mesh && kinds[j] == BodyKind::sphere) ||
                       (kinds[i] == kinds[j] && j < i);
     return swap ? Candidate{j, i} : Candidate{i, j};
   };
-  for (const auto& [pi, pj] : broad->pairs())
-    if (active[particles[pi]] && active[particles[pj]])
-      candidates.push_back(oriented(particles[pi], particles[pj]));
+  // Sort by (min id, max id) so contacts can be matched to the previous step's by merge.
+  const auto by_key = [](const Candidate& x, const Candidate& y) {
+    const auto kx = std::minmax(x.a, x.b), ky = std::minmax(y.a, y.b);
+    return kx < ky;
+  };
+  // The particle pairs, rebuilt with the list or when the active flags changed: the broad
+  // phase's pairs are sorted and particles ascend, so they come in order (the sort is a guard).
+  // Their building was 5 % of the peers' sphere step when it ran every step.
+  if (broad->rebuild_count() != particle_candidates_rebuild ||
+      active_version != particle_candidates_version) {
+    particle_candidates.clear();
+    for (const auto& [pi, pj] : broad->pairs())
+      if (active[particles[pi]] && active[particles[pj]])
+        particle_candidates.push_back(oriented(particles[pi], particles[pj]));
+    if (!std::is_sorted(particle_candidates.begin(), particle_candidates.end(), by_key))
+      std::sort(particle_candidates.begin(), particle_candidates.end(), by_key);
+    particle_candidates_rebuild = broad->rebuild_count();
+    particle_candidates_version = active_version;
+  }
   const double reach = box_margin;
   for (BodyId o : obstacles) {
     const Aabb ob = grown(body_box(o), reach);
@@ -873,26 +897,15 @@ void World::Impl::broad_phase() {
         obstacle_candidates.push_back(oriented(particles[k], o));
     }
   }
-  // Sort by (min id, max id) so contacts can be matched to the previous step's by merge. The
-  // particle pairs come sorted (the broad phase's pairs are, and particles ascend), so only the
-  // obstacle pairs are sorted and the two lists merged. A pair of bodies appears once and its
-  // orientation is a function of the pair, so this is the order a sort of the whole list gives.
-  const auto by_key = [](const Candidate& x, const Candidate& y) {
-    const auto kx = std::minmax(x.a, x.b), ky = std::minmax(y.a, y.b);
-    return kx < ky;
-  };
-  if (!std::is_sorted(candidates.begin(), candidates.end(), by_key))
-    std::sort(candidates.begin(), candidates.end(), by_key);
-  if (!obstacle_candidates.empty()) {
-    // Already sorted when the obstacles' ids are below the particles' (each obstacle's pairs
-    // then come in ascending particle order, obstacle after obstacle).
-    if (!std::is_sorted(obstacle_candidates.begin(), obstacle_candidates.end(), by_key))
-      std::sort(obstacle_candidates.begin(), obstacle_candidates.end(), by_key);
-    merged_candidates.resize(candidates.size() + obstacle_candidates.size());
-    std::merge(candidates.begin(), candidates.end(), obstacle_candidates.begin(),
-               obstacle_candidates.end(), merged_candidates.begin(), by_key);
-    std::swap(candidates, merged_candidates);
-  }
+  // The obstacle pairs are sorted and merged into the particle pairs. A pair of bodies appears
+  // once and its orientation is a function of the pair, so this is the order a sort of the
+  // whole list gives. They are already sorted when the obstacles' ids are below the particles'
+  // (each obstacle's pairs then come in ascending particle order, obstacle after obstacle).
+  if (!std::is_sorted(obstacle_candidates.begin(), obstacle_candidates.end(), by_key))
+    std::sort(obstacle_candidates.begin(), obstacle_candidates.end(), by_key);
+  candidates.resize(particle_candidates.size() + obstacle_candidates.size());
+  std::merge(particle_candidates.begin(), particle_candidates.end(), obstacle_candidates.begin(),
+             obstacle_candidates.end(), candidates.begin(), by_key);
   stats.candidate_pairs = candidates.size();
 }
 
@@ -1738,6 +1751,7 @@ StepStatus World::Impl::integrate() {
     }
     if (body_check[i] == kOutside) {
       active[i] = 0;
+      ++active_version;
       stats.removed.push_back(static_cast<BodyId>(i));
       continue;
     }
@@ -2050,6 +2064,7 @@ Result<void> World::restore_state(const unsigned char* data, std::size_t size) {
 
   w.states = std::move(states);
   w.active = std::move(active);
+  ++w.active_version;
   w.contacts = std::move(contacts);
   w.contact_keys.clear();
   for (const Contact& c : w.contacts) w.contact_keys.push_back(Impl::pair_key({c.a, c.b}));
