@@ -78,7 +78,8 @@ add_library(tridem_collision STATIC
   src/collision/bvh.cpp
   src/collision/broad_phase.cpp
   src/collision/narrow_phase.cpp)
-target_link_libraries(tridem_collision PUBLIC tridem_geometry)
+find_package(OpenMP REQUIRED)
+target_link_libraries(tridem_collision PUBLIC tridem_geometry PRIVATE OpenMP::OpenMP_CXX)
 tridem_set_warnings(tridem_collision)
 
 # contact: materials, their pair table and the force law (normal, tangential, rolling).
@@ -95,7 +96,6 @@ target_link_libraries(tridem_dynamics PUBLIC tridem_math)
 tridem_set_warnings(tridem_dynamics)
 
 # world: bodies, materials, contacts and the time step (threads over its stages).
-find_package(OpenMP REQUIRED)
 find_package(fmt CONFIG REQUIRED)
 add_library(tridem_world STATIC
   src/world/world.cpp)

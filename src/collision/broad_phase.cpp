@@ -9,6 +9,8 @@
 #include <limits>
 #include <string>
 
+#include <omp.h>
+
 namespace tridem {
 
 namespace {
@@ -22,6 +24,10 @@ constexpr int kMaxLevel = 60;
 // Relative pad on a search's half-width, so that the cells searched cover every pair that the
 // rounded test d^2 < reach^2 accepts (its rounding is a few ulps; this is 10^4 times more).
 constexpr double kSearchPad = 1.0 + 1e-12;
+// Particles from which the displacement check and the pair search run in threads (when asked
+// for more than one): below, the threads' start-up costs more than they share. The same count
+// as the world's per-body loops, so that the check reads each centre on the core that wrote it.
+constexpr std::size_t kParallelParticles = 512;
 
 std::int64_t cell_coordinate(double x, double inv_cell_size) {
   double v = std::floor(x * inv_cell_size);
@@ -81,6 +87,16 @@ Result<BroadPhase> BroadPhase::create(double skin, double range) {
   return BroadPhase(skin, range);
 }
 
+void BroadPhase::set_threads(int threads) {
+  assert(threads >= 1);
+  threads_ = std::max(threads, 1);
+  if (thread_pairs_.size() < static_cast<std::size_t>(threads_)) {
+    thread_pairs_.resize(static_cast<std::size_t>(threads_));
+  }
+}
+
+bool BroadPhase::threaded(std::size_t n) const { return threads_ > 1 && n >= kParallelParticles; }
+
 void BroadPhase::set_range(double range) {
   assert(std::isfinite(range) && range >= 0.0);
   if (range != range_) valid_ = false;
@@ -95,14 +111,23 @@ bool BroadPhase::update(std::span<const Vec3> centres, std::span<const double> r
   // Verlet criterion: the list holds while every particle is within skin/2 of its reference.
   const double half_skin = 0.5 * skin_;
   const double limit2 = half_skin * half_skin;
-  for (std::size_t i = 0; i < n && !stale; ++i) {
+  const auto moved = [&](std::size_t i) {
     // Bitwise, so that a NaN radius left out at the rebuild does not force one every step.
     if (std::bit_cast<std::uint64_t>(radii[i]) != std::bit_cast<std::uint64_t>(ref_radii_[i])) {
-      stale = true;
+      return true;
     }
     const double d2 = norm2(centres[i] - ref_centres_[i]);
     // !(<=) also catches NaN, except for a particle that was left out and is still not finite.
-    if (!(d2 <= limit2) && (level_of_[i] >= 0 || is_finite(centres[i]))) stale = true;
+    return !(d2 <= limit2) && (level_of_[i] >= 0 || is_finite(centres[i]));
+  };
+  if (!stale && threaded(n)) {
+    // The static shares of the caller's per-body loops over the same n: each thread reads the
+    // centres it wrote. Every particle is checked (no early exit): the usual answer is "none".
+    const auto count = static_cast<std::int64_t>(n);
+#pragma omp parallel for schedule(static) num_threads(threads_) reduction(|| : stale)
+    for (std::int64_t i = 0; i < count; ++i) stale = stale || moved(static_cast<std::size_t>(i));
+  } else {
+    for (std::size_t i = 0; i < n && !stale; ++i) stale = moved(i);
   }
   if (!stale) return false;
   rebuild(centres, radii);
@@ -332,13 +357,39 @@ void BroadPhase::order_visits() {
 }
 
 void BroadPhase::find_pairs() {
-  raw_pairs_.clear();
+  // Visited in Morton order (order_visits()); the order of discovery does not matter, since
+  // sort_pairs() puts the list in canonical order. In threads, each takes one contiguous stretch
+  // of that order (a compact region of the scene) and lists its pairs apart.
+  const std::size_t n = visit_order_.size();
+  const std::span<const std::uint32_t> visits(visit_order_);
   distance_tests_ = 0;
+  if (!threaded(n)) {
+    for (std::size_t t = 1; t < thread_pairs_.size(); ++t) thread_pairs_[t].clear();
+    distance_tests_ = find_pairs_of(visits, thread_pairs_[0]);
+    return;
+  }
+  std::uint64_t tests = 0;
+#pragma omp parallel num_threads(threads_) reduction(+ : tests)
+  {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t lo = n * t / nt, hi = n * (t + 1) / nt;
+    tests += find_pairs_of(visits.subspan(lo, hi - lo), thread_pairs_[t]);
+    // A team smaller than asked leaves the last lists unused: empty, for sort_pairs().
+    if (t == 0) {
+      for (std::size_t u = nt; u < thread_pairs_.size(); ++u) thread_pairs_[u].clear();
+    }
+  }
+  distance_tests_ = tests;
+}
+
+std::uint64_t BroadPhase::find_pairs_of(std::span<const std::uint32_t> visits,
+                                        std::vector<Pair>& out) const {
+  out.clear();
+  std::uint64_t tests = 0;
   const double margin = range_ + skin_;
   const auto n_levels = static_cast<int>(levels_.size());
-  // Visited in Morton order (order_visits()); the order of discovery does not matter, since
-  // sort_pairs() puts the list in canonical order.
-  for (const std::uint32_t s : visit_order_) {
+  for (const std::uint32_t s : visits) {
     const CellRange& home = cells_[slot_cell_[s]];
     const Cell& key = home.key;
     const int own = key.level;
@@ -346,11 +397,11 @@ void BroadPhase::find_pairs() {
     const Vec3 c = sorted_centre_[s];
     const double r = sorted_radius_[s];
     const auto test = [&](std::uint32_t k) {
-      ++distance_tests_;
+      ++tests;
       const double reach = r + sorted_radius_[k] + margin;
       if (norm2(c - sorted_centre_[k]) < reach * reach) {
         const std::uint32_t j = sorted_id_[k];
-        raw_pairs_.emplace_back(std::min(id, j), std::max(id, j));
+        out.emplace_back(std::min(id, j), std::max(id, j));
       }
     };
     // Own level, half shell: the later particles of the home cell (higher ids), then the cells
@@ -388,16 +439,25 @@ void BroadPhase::find_pairs() {
       }
     }
   }
+  return tests;
 }
 
 void BroadPhase::sort_pairs(std::size_t n) {
   // Counting sort on the first id (O(N + pairs)), then each first id's few partners sorted:
   // the order is lexicographic, independent of the grid and the hash.
+  // The threads' lists are read one after the other; the order within a first id's group is
+  // then set by the sort, so it does not depend on which thread found which pair.
   first_count_.assign(n + 1, 0);
-  for (const Pair& p : raw_pairs_) ++first_count_[p.first + 1];
+  std::size_t total = 0;
+  for (const std::vector<Pair>& found : thread_pairs_) {
+    for (const Pair& p : found) ++first_count_[p.first + 1];
+    total += found.size();
+  }
   for (std::size_t i = 0; i < n; ++i) first_count_[i + 1] += first_count_[i];
-  pairs_.resize(raw_pairs_.size());
-  for (const Pair& p : raw_pairs_) pairs_[first_count_[p.first]++] = p;
+  pairs_.resize(total);
+  for (const std::vector<Pair>& found : thread_pairs_) {
+    for (const Pair& p : found) pairs_[first_count_[p.first]++] = p;
+  }
   // first_count_[i] is now the end of group i, which is the start of group i + 1.
   std::size_t begin = 0;
   for (std::size_t i = 0; i < n; ++i) {

@@ -858,6 +858,7 @@ void World::Impl::broad_phase() {
     particle_centres[k] = states[particles[k]].position;
     particle_radii[k] = radii[particles[k]];
   }
+  broad->set_threads(nt);
   stats.neighbour_list_rebuilt = broad->update(particle_centres, particle_radii);
 
   // Candidates in a canonical order: particle pairs in ascending (a, b), then every particle

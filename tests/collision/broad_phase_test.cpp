@@ -410,6 +410,75 @@ TEST(BroadPhase, NoAllocationAfterWarmUp) {
   EXPECT_EQ(bp.pairs(), brute_force(s, kRange + kSkin));
 }
 
+// From 512 particles the check and the search run in threads: the list, its distance tests and
+// its skipped particles are those of one thread, and the oracle's, for 2-4 threads (3 and 4 on
+// this 2-core machine: more threads than cores, unequal shares).
+TEST(BroadPhase, ThreadsGiveTheListOfOneThread) {
+  Scene far = uniform_scene(21, 1200);
+  far.centres[1000] = {std::numeric_limits<double>::quiet_NaN(), 0, 0};
+  far.radii[1100] = -1.0;
+  const Scene scenes[] = {uniform_scene(20), bimodal_scene(22, 30), spread_scene(23, 100, 3000),
+                          far};
+  for (const Scene& s : scenes) {
+    BroadPhase one(kSkin, kRange);
+    one.update(s.centres, s.radii);
+    ASSERT_EQ(one.pairs(), brute_force(s, kRange + kSkin));
+    for (const int threads : {2, 3, 4}) {
+      BroadPhase bp(kSkin, kRange);
+      bp.set_threads(threads);
+      EXPECT_EQ(bp.threads(), threads);
+      EXPECT_TRUE(bp.update(s.centres, s.radii));
+      EXPECT_EQ(bp.pairs(), one.pairs()) << threads;
+      EXPECT_EQ(bp.distance_test_count(), one.distance_test_count()) << threads;
+      EXPECT_EQ(bp.skipped_count(), one.skipped_count()) << threads;
+      // Fewer threads than the last rebuild's: the unused lists add nothing.
+      bp.set_threads(threads - 1);
+      bp.rebuild(s.centres, s.radii);
+      EXPECT_EQ(bp.pairs(), one.pairs()) << threads;
+    }
+  }
+}
+
+// The threaded check sees a move past skin/2 in every thread's share: the first particle, the
+// last, and one in the middle; a NaN too. Below skin/2 it does not rebuild.
+TEST(BroadPhase, ThreadedCheckSeesAMoveInAnyShare) {
+  const Scene s = uniform_scene(24, 2000);
+  for (const std::size_t i : {std::size_t{0}, std::size_t{999}, std::size_t{1999}}) {
+    BroadPhase bp(kSkin, kRange);
+    bp.set_threads(2);
+    ASSERT_TRUE(bp.update(s.centres, s.radii));
+    Scene moved = s;
+    moved.centres[i].z += 0.49 * kSkin;
+    EXPECT_FALSE(bp.update(moved.centres, moved.radii)) << i;
+    moved.centres[i].z = s.centres[i].z + 0.51 * kSkin;
+    EXPECT_TRUE(bp.update(moved.centres, moved.radii)) << i;
+    EXPECT_EQ(bp.pairs(), brute_force(moved, kRange + kSkin)) << i;
+    moved.radii[i] *= 1.0000001;
+    EXPECT_TRUE(bp.update(moved.centres, moved.radii)) << i;
+    EXPECT_FALSE(bp.update(moved.centres, moved.radii)) << i;
+    moved.centres[i].x = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_TRUE(bp.update(moved.centres, moved.radii)) << i;
+    EXPECT_EQ(bp.skipped_count(), 1u) << i;
+    EXPECT_FALSE(bp.update(moved.centres, moved.radii)) << i;  // still NaN: left out, no rebuild
+  }
+}
+
+TEST(BroadPhase, NoAllocationAfterWarmUpInThreads) {
+  Scene s = spread_scene(25, 10, 3000);
+  BroadPhase bp(kSkin, kRange);
+  bp.set_threads(2);
+  bp.update(s.centres, s.radii);
+  Scene shifted = s;
+  for (Vec3& c : shifted.centres) c += Vec3{0.0731, -0.0417, 0.0213};
+  bp.update(shifted.centres, shifted.radii);  // warms the threads' lists in both positions
+  bp.rebuild(s.centres, s.radii);
+  const std::size_t before = g_allocations.load();
+  EXPECT_TRUE(bp.update(shifted.centres, shifted.radii));
+  bp.rebuild(s.centres, s.radii);
+  EXPECT_EQ(g_allocations.load() - before, 0u);
+  EXPECT_EQ(bp.pairs(), brute_force(s, kRange + kSkin));
+}
+
 TEST(BroadPhase, CreateChecksParameters) {
   EXPECT_TRUE(BroadPhase::create(0.001, 0.0).has_value());
   EXPECT_FALSE(BroadPhase::create(0.0, 0.001).has_value());

@@ -36,7 +36,10 @@
 // buckets and one search row is one contiguous read. Particles are visited in Morton order, so
 // the cells they read stay in cache. The found pairs are put in order by a counting sort on the
 // first id. Everything is O(N + pairs); buffers are kept between rebuilds, so after warm-up a
-// rebuild allocates only if N or the pair count grows. Single-threaded.
+// rebuild allocates only if N or the pair count grows. With set_threads(T > 1) and from 512
+// particles, the displacement check and the pair search run on T OpenMP threads (each searches
+// from one stretch of the Morton order into its own list); the grid and the sort stay serial.
+// The list is the same for any T: only who found a pair differs, and the sort erases that.
 // (A scene where all particles overlap has N^2 pairs; then the list, not the search, is N^2.)
 //
 // A particle with a non-finite centre, or a radius that is negative or non-finite, is left out
@@ -65,6 +68,10 @@ class BroadPhase {
   // update().
   void set_range(double range);
   double range() const { return range_; }
+  // Threads for update() and rebuild() (>= 1, asserted; default 1). Speed only: the list does not
+  // depend on it.
+  void set_threads(int threads);
+  int threads() const { return threads_; }
   double skin() const { return skin_; }
 
   // Rebuilds the list if some particle moved more than skin/2 since the last rebuild, or the
@@ -117,6 +124,10 @@ class BroadPhase {
   void build_grid(std::span<const Vec3> centres, std::span<const double> radii);
   void order_visits();
   void find_pairs();
+  // Appends to `out` (cleared first) the pairs found from the slots `visits`; returns the
+  // distance tests made.
+  std::uint64_t find_pairs_of(std::span<const std::uint32_t> visits, std::vector<Pair>& out) const;
+  bool threaded(std::size_t n) const;
   void sort_pairs(std::size_t n);
   Cell cell_of(const Vec3& c, int level) const;
   template <class F>
@@ -124,6 +135,7 @@ class BroadPhase {
                 std::int64_t x_hi, F&& visit) const;
 
   double skin_ = 0.0, range_ = 0.0;
+  int threads_ = 1;
   bool valid_ = false;
 
   std::vector<Vec3> ref_centres_;
@@ -148,7 +160,8 @@ class BroadPhase {
   std::vector<std::uint32_t> slot_cell_;  // by slot: its cell in cells_
   // Slots in the order the search visits them (Morton order), and radix-sort scratch.
   std::vector<std::uint32_t> visit_order_, visit_scratch_, morton_, morton_scratch_;
-  std::vector<Pair> raw_pairs_;           // as found, before sorting
+  // As found by each thread, before sorting (one list per thread asked for).
+  std::vector<std::vector<Pair>> thread_pairs_ = std::vector<std::vector<Pair>>(1);
   std::vector<std::size_t> first_count_;  // counting-sort offsets by first id
 
   std::uint64_t update_count_ = 0, rebuild_count_ = 0, distance_tests_ = 0;
