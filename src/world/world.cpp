@@ -3,6 +3,7 @@
 #include "tridem/world/world.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -60,9 +61,18 @@ struct MeshShape {
   double bounding_radius = 0.0;  // max |vertex| in the principal frame
   bool convex = false;           // every vertex on or behind every face plane
   bool well_shaped = false;      // no sliver: see well_shaped()
-  // Where the principal mesh's vertices and triangles start in the world's principal pools
-  // (World::Impl::principal_vertex_pool, principal_triangle_pool); solids only.
-  std::size_t pool_vertex_begin = 0, pool_triangle_begin = 0;
+};
+
+// What update_mesh_world() reads of a free body's shape each step, kept apart from MeshShape
+// (600 bytes, one line per body read from a different shape's block was a cache miss that held
+// two thirds of the world geometry's time in the 10.8k hopper, whose granulates are all
+// different): where the principal mesh's vertices and triangles start in the world's principal
+// pools (World::Impl::principal_vertex_pool, principal_triangle_pool; solids only), and whether
+// every vertex is a corner of some triangle (then the box of the vertices is the union of the
+// triangles' boxes, bit for bit, and a free body's triangle boxes can wait: lazy_boxes()).
+struct ShapePool {
+  std::size_t vertex_begin = 0, triangle_begin = 0;
+  bool every_vertex_used = false;
 };
 
 // A mesh body's world geometry (recomputed each step for moving meshes): views of its slots in
@@ -133,6 +143,7 @@ struct ThreadScratch {
   // highest (body a) or lowest (body b) n·(x − origin), by triangle id.
   std::vector<double> vertex_height, slab_a, slab_b;
   std::size_t tested = 0, culled = 0, cached = 0, cached_pairs = 0;
+  std::size_t boxed = 0;  // lazy meshes whose triangle boxes this thread made
 };
 
 // A plane between two meshes: normal n from a towards b and, for every triangle, its extent
@@ -260,6 +271,7 @@ struct World::Impl {
   // many bodies is stored once.
   std::vector<Vec3> principal_vertex_pool;
   std::vector<std::array<std::uint32_t, 3>> principal_triangle_pool;
+  std::vector<ShapePool> shape_pools;  // by shape, beside `shapes`
 
   // Broad phase over free bodies.
   std::vector<BodyId> particles;  // free bodies, removed ones too (see broad_phase), ascending id
@@ -281,6 +293,11 @@ struct World::Impl {
   std::uint64_t particle_candidates_rebuild = 0, particle_candidates_version = 0;
   // Bumped whenever a body is added, removed or restored (the active flags change).
   std::uint64_t active_version = 1;
+  // By body: 2 e + 2 when its triangle boxes were made in the step of broad phase number e, 2 e + 1
+  // while a thread makes them (need_triangle_boxes; lazy_boxes bodies only).
+  std::vector<std::uint64_t> box_step;
+  std::uint64_t box_epoch = 0;
+  std::size_t eager_boxed = 0;  // this step's moving meshes whose boxes were made with the vertices
   // Scratch of narrow_phase: by candidate, its patch count, then (prefix sums) its first patch.
   std::vector<std::uint32_t> patch_offsets;
 
@@ -349,25 +366,68 @@ struct World::Impl {
     const MeshShape& s = shapes[body_shape[id]];
     return motions[id] == Motion::free ? s.principal_boxes : s.source_boxes;
   }
-  void update_mesh_world(BodyId id) {
-    // A free body's mesh from the pools (the same values as body_mesh(id)'s), an obstacle's
-    // from its shape.
-    std::span<const Vec3> vertices = body_mesh(id).vertices;
-    std::span<const std::array<std::uint32_t, 3>> triangles = body_mesh(id).triangles;
-    if (motions[id] == Motion::free) {
-      const MeshShape& sh = shapes[body_shape[id]];
-      vertices = {principal_vertex_pool.data() + sh.pool_vertex_begin, vertices.size()};
-      triangles = {principal_triangle_pool.data() + sh.pool_triangle_begin, triangles.size()};
-    }
+  // A free mesh whose triangle boxes wait for this step's candidates (broad_phase()): its box is
+  // then the box of its vertices, the same bits as the union of its triangles' boxes.
+  bool lazy_boxes(BodyId id) const {
+    return settings.lazy_triangle_boxes && motions[id] == Motion::free &&
+           shape_pools[body_shape[id]].every_vertex_used;
+  }
+  // The mesh's triangles: a free body's from the pools (the same values as body_mesh(id)'s), an
+  // obstacle's from its shape.
+  std::span<const std::array<std::uint32_t, 3>> world_triangles(BodyId id) const {
+    if (motions[id] != Motion::free) return body_mesh(id).triangles;
+    return {principal_triangle_pool.data() + shape_pools[body_shape[id]].triangle_begin,
+            mesh_world[id].triangle_boxes.size()};
+  }
+  // Each triangle's box from the world vertices.
+  void update_triangle_boxes(BodyId id) {
     MeshWorld& w = mesh_world[id];
-    const Mat3 r = to_matrix(states[id].orientation);
-    const Vec3 x = states[id].position;
-    for (std::size_t i = 0; i < vertices.size(); ++i) w.vertices[i] = r * vertices[i] + x;
+    const auto triangles = world_triangles(id);
     for (std::size_t t = 0; t < triangles.size(); ++t) {
       const auto& tri = triangles[t];
       w.triangle_boxes[t] =
           bounds(Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]});
     }
+  }
+  // The world geometry of mesh `id` at its pose: vertices and box, and unless the triangle boxes
+  // may wait (lazy_boxes), the triangles' boxes.
+  void update_mesh_world(BodyId id, bool with_triangle_boxes = true) {
+    // A free body's mesh from the pools (the same values as body_mesh(id)'s), an obstacle's
+    // from its shape.
+    MeshWorld& w = mesh_world[id];
+    std::span<const Vec3> vertices =
+        motions[id] == Motion::free
+            ? std::span<const Vec3>(
+                  principal_vertex_pool.data() + shape_pools[body_shape[id]].vertex_begin,
+                  w.vertices.size())
+            : std::span<const Vec3>(body_mesh(id).vertices);
+    const auto triangles = world_triangles(id);
+    const Mat3 r = to_matrix(states[id].orientation);
+    const Vec3 x = states[id].position;
+    if (!with_triangle_boxes) {
+      assert(lazy_boxes(id));
+      // The box of the vertices, as they are made (scalars in registers, see below).
+      // Stored coordinate by coordinate: a Vec3 made on the stack and copied was read back in
+      // 16 bytes right after its 8-byte stores, a store-forwarding stall per vertex.
+      double lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf;
+      for (std::size_t i = 0; i < vertices.size(); ++i) {
+        const Vec3 v = r * vertices[i] + x;
+        Vec3& out = w.vertices[i];
+        out.x = v.x;
+        out.y = v.y;
+        out.z = v.z;
+        lx = lx < v.x ? lx : v.x;
+        ly = ly < v.y ? ly : v.y;
+        lz = lz < v.z ? lz : v.z;
+        hx = hx > v.x ? hx : v.x;
+        hy = hy > v.y ? hy : v.y;
+        hz = hz > v.z ? hz : v.z;
+      }
+      w.box = {{lx, ly, lz}, {hx, hy, hz}};
+      return;
+    }
+    for (std::size_t i = 0; i < vertices.size(); ++i) w.vertices[i] = r * vertices[i] + x;
+    update_triangle_boxes(id);
     if (motions[id] != Motion::free) {
       // Made here on the body's first update (adding it, serial); a kinematic mesh's later
       // updates, in the threads, only rewrite its own entry.
@@ -473,6 +533,20 @@ struct World::Impl {
 
   // ---- stages -----------------------------------------------------------------------------
   void broad_phase();
+  void need_triangle_boxes(BodyId id, ThreadScratch& ts);
+  // Two meshes: the one with fewer triangles is scanned, the other's tree is queried. Every
+  // triangle box grown by the margin lies in the scanned body's box grown by it (its triangles'
+  // boxes lie in the body's box, and rounding the grown bounds is monotone), so when that box
+  // misses the tree body's box there is no candidate and no patch: the narrow phase's first test
+  // of a mesh pair, which needs no triangle box.
+  bool scans_a(const Candidate& c) const {
+    return mesh_world[c.a].triangle_boxes.size() <= mesh_world[c.b].triangle_boxes.size();
+  }
+  bool mesh_boxes_meet(const Candidate& c) const {
+    const bool scan_a = scans_a(c);
+    return overlaps(grown(mesh_world[scan_a ? c.a : c.b].box, box_margin),
+                    mesh_world[scan_a ? c.b : c.a].box);
+  }
   void narrow_phase();
   void contact_update();
   void compute_forces();
@@ -575,6 +649,7 @@ MaterialTable& World::materials() { return impl_->materials; }
 Result<ShapeId> World::add_mesh_shape(const TriangleMesh& mesh, std::string_view source) {
   const MeshCheck check = check_mesh(mesh);
   MeshShape s;
+  ShapePool pool;
   s.source = std::string(source);
   s.solid = check.defect.empty();
   if (!s.solid) {
@@ -602,8 +677,12 @@ Result<ShapeId> World::add_mesh_shape(const TriangleMesh& mesh, std::string_view
     s.principal_boxes = local_boxes(s.principal);
     s.convex = is_convex(mesh);
     s.well_shaped = s.well_shaped && well_shaped(s.principal);
-    s.pool_vertex_begin = impl_->principal_vertex_pool.size();
-    s.pool_triangle_begin = impl_->principal_triangle_pool.size();
+    std::vector<std::uint8_t> used(mesh.vertices.size(), 0);
+    for (const auto& tri : mesh.triangles)
+      for (const std::uint32_t v : tri) used[v] = 1;
+    pool.every_vertex_used = std::find(used.begin(), used.end(), 0) == used.end();
+    pool.vertex_begin = impl_->principal_vertex_pool.size();
+    pool.triangle_begin = impl_->principal_triangle_pool.size();
     impl_->principal_vertex_pool.insert(impl_->principal_vertex_pool.end(),
                                         s.principal.vertices.begin(), s.principal.vertices.end());
     impl_->principal_triangle_pool.insert(impl_->principal_triangle_pool.end(),
@@ -611,6 +690,7 @@ Result<ShapeId> World::add_mesh_shape(const TriangleMesh& mesh, std::string_view
                                           s.principal.triangles.end());
   }
   impl_->shapes.push_back(std::move(s));
+  impl_->shape_pools.push_back(pool);
   return static_cast<ShapeId>(impl_->shapes.size() - 1);
 }
 
@@ -831,8 +911,12 @@ void World::Impl::broad_phase() {
 #pragma omp parallel for schedule(static) num_threads(nt) if (thread_moving())
   for (std::int64_t kk = 0; kk < nm; ++kk) {
     const BodyId i = moving[static_cast<std::size_t>(kk)];
-    if (kinds[i] == BodyKind::mesh) update_mesh_world(i);
+    if (kinds[i] == BodyKind::mesh) update_mesh_world(i, !lazy_boxes(i));
   }
+  ++box_epoch;
+  box_step.resize(states.size(), 0);
+  eager_boxed = 0;
+  for (const BodyId i : moving) eager_boxed += kinds[i] == BodyKind::mesh && !lazy_boxes(i);
   // A removed particle stays in the broad phase's list where it was removed (its state no longer
   // changes), so that a removal does not force a rebuild of the Verlet list, which it did while
   // the 10.8k hopper spills (a rebuild every 3 steps, 1.6 ms per step); its pairs are skipped
@@ -908,6 +992,28 @@ void World::Impl::broad_phase() {
   std::merge(particle_candidates.begin(), particle_candidates.end(), obstacle_candidates.begin(),
              obstacle_candidates.end(), candidates.begin(), by_key);
   stats.candidate_pairs = candidates.size();
+}
+
+// A free mesh's triangle boxes, made the first time in this step that the narrow phase needs them
+// (the threads may ask for one body at once: the first makes them, the others wait). Most mesh
+// pairs of the Verlet list are apart by their boxes, and a particle in a hopper away from the
+// walls meets no triangle of the funnel's tree, so in free fall or a loose packing most bodies'
+// triangle boxes are never read: they were half of the instructions of the 10.8k hopper's step
+// at 0.1 s. The boxes of a body whose box_step is not this step's are stale; nothing reads them.
+void World::Impl::need_triangle_boxes(BodyId id, ThreadScratch& ts) {
+  if (!lazy_boxes(id)) return;  // made with the vertices
+  std::atomic_ref<std::uint64_t> stamp(box_step[id]);
+  const std::uint64_t busy = 2 * box_epoch + 1, ready = 2 * box_epoch + 2;
+  std::uint64_t seen = stamp.load(std::memory_order_acquire);
+  if (seen == ready) return;
+  if (seen != busy && stamp.compare_exchange_strong(seen, busy, std::memory_order_acquire)) {
+    update_triangle_boxes(id);
+    ++ts.boxed;
+    stamp.store(ready, std::memory_order_release);
+    return;
+  }
+  while (stamp.load(std::memory_order_acquire) != ready) {
+  }
 }
 
 // =============================================================================================
@@ -1048,21 +1154,13 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   const Candidate c = candidates[k];
   const double eps = settings.contact_range;
   plane_normals[k] = Vec3{};  // none unless separating_slabs finds one
-  // Two meshes: the one with fewer triangles is scanned, the other's tree is queried. Every
-  // triangle box grown by the margin lies in the scanned body's box grown by it (its triangles'
-  // boxes lie in the body's box, and rounding the grown bounds is monotone), so when that box
-  // misses the tree body's box there is no candidate and no patch: most Verlet-list pairs, so
-  // this test comes before anything else is read.
+  // Two meshes whose boxes miss (most Verlet-list pairs): this test comes before anything else
+  // is read (see mesh_boxes_meet). Triangle boxes are read only after need_triangle_boxes.
   const bool meshes = kinds[c.a] == BodyKind::mesh && kinds[c.b] == BodyKind::mesh;
-  const bool scan_a =
-      meshes && mesh_world[c.a].triangle_boxes.size() <= mesh_world[c.b].triangle_boxes.size();
-  if (meshes) {
-    const MeshWorld& ws = mesh_world[scan_a ? c.a : c.b];
-    const MeshWorld& wt = mesh_world[scan_a ? c.b : c.a];
-    if (!overlaps(grown(ws.box, box_margin), wt.box)) {
-      ts.culled += ws.triangle_boxes.size() * wt.triangle_boxes.size();
-      return;
-    }
+  const bool scan_a = meshes && scans_a(c);
+  if (meshes && !mesh_boxes_meet(c)) {
+    ts.culled += mesh_world[c.a].triangle_boxes.size() * mesh_world[c.b].triangle_boxes.size();
+    return;
   }
   // Previous patches of this pair (found for every candidate at once in narrow_phase).
   const auto lo = previous_contacts.begin() + previous_range[k].first;
@@ -1108,6 +1206,7 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   if (kinds[c.a] == BodyKind::sphere) {
     // Sphere against the triangles of mesh b near it: query b's tree in b's body frame.
     const Aabb box = grown(sphere_bounds(sa.position, radii[c.a]), box_margin);
+    need_triangle_boxes(c.b, ts);
     const MeshWorld& mw = mesh_world[c.b];
     const BodyFrame frame = to_body_frame(c.b);
     const Mat3& rt = frame.rotation;
@@ -1193,6 +1292,8 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
           return !slabs.active || (scan_a ? tree_slab[t] - scan_slab[s] <= slabs.limit
                                           : scan_slab[s] - tree_slab[t] <= slabs.limit);
         };
+        need_triangle_boxes(scan, ts);
+        need_triangle_boxes(tree, ts);
         const Aabb tree_box = grown(wt.box, margin);
         // A pair (s, t) is a candidate when s's box grown by the margin, sbox, overlaps the tree
         // body's grown box, t's box in the tree's frame overlaps sbox carried into that frame (the
@@ -1342,6 +1443,8 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
     // The pair's triangle pairs wait for the kernel with the others of this chunk
     // (finish_mesh_pairs); a pair none of whose boxes come within range has no patch.
     if (pairs.empty()) return;
+    need_triangle_boxes(c.a, ts);  // when the pairs come from the pair cache
+    need_triangle_boxes(c.b, ts);
     const std::size_t begin =
         mesh_mesh_collect(view(c.a), view(c.b), pairs, eps, ts.narrow, ts.batch);
     if (ts.batch.size() == begin) return;
@@ -1392,7 +1495,7 @@ void World::Impl::narrow_phase() {
   std::swap(contact_keys, previous_contact_keys);
   for (ThreadScratch& ts : scratch) {
     ts.out.clear();
-    ts.tested = ts.culled = ts.cached = ts.cached_pairs = 0;
+    ts.tested = ts.culled = ts.cached = ts.cached_pairs = ts.boxed = 0;
     std::swap(ts.pair_pool, ts.previous_pair_pool);
     ts.pair_pool.clear();
     std::swap(ts.distance_pool, ts.previous_distance_pool);
@@ -1472,11 +1575,13 @@ void World::Impl::narrow_phase() {
   }
   stats.triangle_pairs_tested = stats.triangle_pairs_culled = stats.cached_queries = 0;
   stats.cached_pairs = 0;
+  stats.boxed_meshes = eager_boxed;
   for (const ThreadScratch& ts : scratch) {
     stats.triangle_pairs_tested += ts.tested;
     stats.triangle_pairs_culled += ts.culled;
     stats.cached_queries += ts.cached;
     stats.cached_pairs += ts.cached_pairs;
+    stats.boxed_meshes += ts.boxed;
   }
   // Gather in candidate order: a candidate's patches start at the sum of the counts of the
   // candidates before it, so each thread writes the patches it found straight to their place

@@ -288,6 +288,67 @@ TEST(Determinism, PairCacheChangesNoContact) {
   }
 }
 
+// Lazy triangle boxes (a free mesh's world triangle boxes made only in a step whose narrow phase
+// reads them) change nothing: spheres and granulates thrown about in the SPEC §6 funnel, closed
+// by a floor, evolve bit for bit the same with and without them, with the floor moved by hand
+// under the pile, a kinematic plate sweeping through it, and one granulate whose shape has a
+// vertex that no triangle uses (its box must still be its triangles' union: made eagerly).
+TEST(Determinism, LazyTriangleBoxesChangeNoContact) {
+  auto scene = [](bool lazy) {
+    WorldSettings s;
+    s.threads = 1;
+    s.dt = 1e-5;
+    s.lazy_triangle_boxes = lazy;
+    s.energy_blowup_factor = 0;  // the plate does work
+    World w = test::funnel_world(s, test::subdivided(value(make_hopper(HopperParams{})), 1), 4);
+    Random rng(91);
+    test::add_funnel_lattice(w, rng, 5, 1.0, 40.0, [](int ix, int iy, int iz) {
+      return (ix + 2 * iy + iz) % 5 == 0 ? 0 : ((ix + iy + iz) % 2 ? 10 : 20);
+    });
+    TriangleMesh odd = value(make_granulate({.radius = 0.0052, .triangles = 20, .seed = 5}));
+    odd.vertices.push_back({0.0, 0.0, 0.004});  // inside the granulate, on no triangle
+    BodyDesc d;
+    d.position = {0.0, 0.0, 0.16};
+    d.velocity = {0.0, 0.0, -1.0};
+    const auto odd_shape = w.add_mesh_shape(odd, "odd granulate");
+    EXPECT_TRUE(odd_shape.has_value());
+    EXPECT_TRUE(w.add_mesh(*odd_shape, d).has_value());
+    BodyDesc plate;
+    plate.name = "sweeper";
+    plate.motion = Motion::kinematic;
+    plate.position = {-0.06, 0.0, 0.03};
+    plate.velocity = {0.3, 0.0, 0.0};
+    const auto box = w.add_mesh_shape(value(make_box({0.004, 0.03, 0.01}, 1)), "sweeper");
+    EXPECT_TRUE(box.has_value());
+    EXPECT_TRUE(w.add_mesh(*box, plate).has_value());
+    return w;
+  };
+  World lazy = scene(true), eager = scene(false);
+  constexpr int kSteps = 20000;  // 0.2 s: the bodies fall, bounce and pile up on the floor
+  std::size_t boxed_lazy = 0, boxed_eager = 0, contacts = 0;
+  for (int i = 0; i < kSteps; ++i) {
+    ASSERT_TRUE(lazy.step().ok());
+    ASSERT_TRUE(eager.step().ok());
+    boxed_lazy += lazy.stats().boxed_meshes;
+    boxed_eager += eager.stats().boxed_meshes;
+    for (const Contact& c : lazy.contacts()) contacts += c.a > 2 && c.b > 2;
+    if (i % 100 == 99) ASSERT_EQ(lazy.state_hash(), eager.state_hash()) << "after step " << i + 1;
+    if (i == 12000)  // the floor slid under the pile by hand
+      for (World* w : {&lazy, &eager}) {
+        BodyState st = w->state(1);
+        st.position.x += 0.01;
+        w->set_state(1, st);
+      }
+  }
+  // Eagerly every moving mesh (the granulates, the odd one and the plate) every step; lazily
+  // fewer, as much of the time many granulates are clear of everything (46 % here).
+  EXPECT_EQ(boxed_eager, kSteps * (36u + 1u + 1u));
+  EXPECT_LT(boxed_lazy, boxed_eager * 3 / 5);
+  EXPECT_GT(boxed_lazy, static_cast<std::size_t>(kSteps) * 2);  // the odd one and the plate
+  // Particle–particle contacts form and break throughout (8762 contact-steps here).
+  EXPECT_GT(contacts, 5000u);
+}
+
 // The triangle cache (a sphere's candidate triangles of a fixed mesh kept between steps) gives
 // the tree's own answer: spheres thrown about in the SPEC §6 funnel, closed by a floor, evolve
 // bit for bit the same with and without it, and most queries are answered from it.
