@@ -65,7 +65,7 @@ struct MeshShape {
 
 // What update_mesh_world() reads of a free body's shape each step, kept apart from MeshShape
 // (600 bytes, one line per body read from a different shape's block was a cache miss that held
-// two thirds of the world geometry's time in the 10.8k hopper, whose granulates are all
+// more than half of the world geometry's samples in the 10.8k hopper, whose granulates are all
 // different): where the principal mesh's vertices and triangles start in the world's principal
 // pools (World::Impl::principal_vertex_pool, principal_triangle_pool; solids only), and whether
 // every vertex is a corner of some triangle (then the box of the vertices is the union of the
@@ -366,8 +366,8 @@ struct World::Impl {
     const MeshShape& s = shapes[body_shape[id]];
     return motions[id] == Motion::free ? s.principal_boxes : s.source_boxes;
   }
-  // A free mesh whose triangle boxes wait for this step's candidates (broad_phase()): its box is
-  // then the box of its vertices, the same bits as the union of its triangles' boxes.
+  // A free mesh whose triangle boxes wait until the narrow phase needs them (need_triangle_boxes):
+  // its box is then the box of its vertices, the same bits as the union of its triangles' boxes.
   bool lazy_boxes(BodyId id) const {
     return settings.lazy_triangle_boxes && motions[id] == Motion::free &&
            shape_pools[body_shape[id]].every_vertex_used;
