@@ -116,6 +116,10 @@ struct ThreadScratch {
   // The pair cache's lists written by this thread in this step and in the last (PairCache), and
   // each kept pair's kernel distance when its list was made.
   std::vector<TrianglePair> pair_pool, previous_pair_pool;
+  // The triangle cache's lists written by this thread in this step and in the last
+  // (TriangleCache), flat like the pair cache's, so that a step allocates nothing once they have
+  // grown.
+  std::vector<std::uint32_t> cache_pool, previous_cache_pool;
   std::vector<double> distance_pool, previous_distance_pool;
   std::vector<double> pair_distances;    // keep_pairs_within's distances of triangle_pairs
   std::vector<TrianglePair> near_pairs;  // the kept pairs that can be in range this step
@@ -580,7 +584,10 @@ struct World::Impl {
     Vec3 centre{};
     Pose mesh_pose{};  // the mesh's pose when cached (set_state may move a fixed body)
     bool valid = false;
-    std::vector<std::uint32_t> triangles;
+    // The tree's hits: [begin, begin + count) of thread `pool`'s cache_pool (previous_cache_pool
+    // once the step is over). A vector per entry allocated whenever a list outgrew the one it
+    // had inherited: in a settled heap of 640 spheres on a floor, one step in 45 did.
+    std::uint32_t pool = 0, begin = 0, count = 0;
   };
   std::vector<TriangleCache> triangle_cache, previous_triangle_cache;
   // Candidate triangle pairs of two meshes kept between steps (by candidate, like the triangle
@@ -615,9 +622,9 @@ struct World::Impl {
   std::vector<std::uint32_t> previous_candidate;
   static constexpr std::uint32_t kNoCandidate = std::numeric_limits<std::uint32_t>::max();
   double cache_slack = 0.0;
-  const std::vector<std::uint32_t>& cached_triangles(std::uint32_t k, const Vec3& centre,
-                                                     double radius, const Mat3& rt, const Vec3& tt,
-                                                     BodyId mesh, ThreadScratch& ts);
+  std::span<const std::uint32_t> cached_triangles(std::uint32_t k, const Vec3& centre,
+                                                  double radius, const Mat3& rt, const Vec3& tt,
+                                                  BodyId mesh, ThreadScratch& ts);
   // Separating planes of this step's and the last step's mesh pairs, by candidate (keys sorted
   // as the candidates are): the next step's GJK starts from them (a cache of guesses only).
   std::vector<std::uint64_t> plane_keys, previous_plane_keys;
@@ -1068,11 +1075,13 @@ Slabs World::Impl::separating_slabs(std::uint32_t k, double slack, ThreadScratch
   return out;
 }
 
-const std::vector<std::uint32_t>& World::Impl::cached_triangles(std::uint32_t k, const Vec3& centre,
-                                                                double radius, const Mat3& rt,
-                                                                const Vec3& tt, BodyId mesh,
-                                                                ThreadScratch& ts) {
+std::span<const std::uint32_t> World::Impl::cached_triangles(std::uint32_t k, const Vec3& centre,
+                                                             double radius, const Mat3& rt,
+                                                             const Vec3& tt, BodyId mesh,
+                                                             ThreadScratch& ts) {
   TriangleCache& cur = triangle_cache[k];
+  cur.pool = static_cast<std::uint32_t>(&ts - scratch.data());
+  cur.begin = static_cast<std::uint32_t>(ts.cache_pool.size());
   if (const std::uint32_t pk = previous_candidate[k]; pk != kNoCandidate) {
     TriangleCache& prev = previous_triangle_cache[pk];
     const Vec3 d = centre - prev.centre;
@@ -1081,7 +1090,10 @@ const std::vector<std::uint32_t>& World::Impl::cached_triangles(std::uint32_t k,
     if (prev.valid && std::abs(d.x) <= half && std::abs(d.y) <= half && std::abs(d.z) <= half &&
         prev.mesh_pose.position == pose.position &&
         prev.mesh_pose.orientation == pose.orientation) {
-      std::swap(cur.triangles, prev.triangles);  // each previous entry serves one candidate
+      const std::vector<std::uint32_t>& from = scratch[prev.pool].previous_cache_pool;
+      ts.cache_pool.insert(ts.cache_pool.end(), from.begin() + prev.begin,
+                           from.begin() + prev.begin + prev.count);
+      cur.count = prev.count;
       cur.centre = prev.centre;
       // Field by field: as one 56-byte struct copy GCC emits `rep movsl` here, whatever the
       // memcpy strategy, and its start-up was 2 % of the peers' sphere step.
@@ -1089,16 +1101,16 @@ const std::vector<std::uint32_t>& World::Impl::cached_triangles(std::uint32_t k,
       cur.mesh_pose.orientation = prev.mesh_pose.orientation;
       cur.valid = true;
       ++ts.cached;
-      return cur.triangles;
+      return {ts.cache_pool.data() + cur.begin, cur.count};
     }
   }
-  cur.triangles.clear();
   const Aabb wide = grown(sphere_bounds(centre, radius), box_margin + cache_slack);
-  body_bvh(mesh).query(transformed(wide, rt, tt), cur.triangles);
+  body_bvh(mesh).query(transformed(wide, rt, tt), ts.cache_pool);  // appends
+  cur.count = static_cast<std::uint32_t>(ts.cache_pool.size() - cur.begin);
   cur.centre = centre;
   cur.mesh_pose = {states[mesh].position, states[mesh].orientation};
   cur.valid = true;
-  return cur.triangles;
+  return {ts.cache_pool.data() + cur.begin, cur.count};
 }
 
 // Two triangles of two bodies come nearer by at most the change of the relative position of
@@ -1217,7 +1229,7 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
       // A fixed mesh: the tree hits of a box grown by the slack, kept while the sphere stays
       // within half of it. The current query box lies inside that box (with room to spare for
       // round-off), so the hits whose boxes overlap the current query are the tree's own hits.
-      const std::vector<std::uint32_t>& hits =
+      const std::span<const std::uint32_t> hits =
           cached_triangles(k, sa.position, radii[c.a], rt, frame.shift, c.b, ts);
       const std::vector<Aabb>& lb = body_local_boxes(c.b);
       for (std::uint32_t t : hits)
@@ -1498,6 +1510,8 @@ void World::Impl::narrow_phase() {
     ts.tested = ts.culled = ts.cached = ts.cached_pairs = ts.boxed = 0;
     std::swap(ts.pair_pool, ts.previous_pair_pool);
     ts.pair_pool.clear();
+    std::swap(ts.cache_pool, ts.previous_cache_pool);
+    ts.cache_pool.clear();
     std::swap(ts.distance_pool, ts.previous_distance_pool);
     ts.distance_pool.clear();
   }

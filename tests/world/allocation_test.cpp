@@ -37,5 +37,40 @@ TEST(Allocation, AStepAllocatesNothingOnceItsBuffersHaveGrown) {
   EXPECT_LE(g_allocations.load() - before, 100);
 }
 
+// The same in threads: 640 spheres (every stage, the broad phase's check and search too, runs on
+// two threads from 512 bodies) dropped in a heap onto a floor. Once the heap has settled, steps
+// allocate nothing: the threads' lists and OpenMP's teams are reused. (It found the triangle
+// cache's list per candidate, which allocated in one step of 45 when a list outgrew the vector
+// it had inherited; the lists are now in per-thread pools.)
+TEST(Allocation, AThreadedStepAllocatesNothingOnceItsBuffersHaveGrown) {
+  WorldSettings s;
+  s.threads = 2;
+  s.dt = 1e-5;
+  s.domain = {{-0.5, -0.5, -0.1}, {0.5, 0.5, 0.5}};
+  World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
+  test::add_floor(w, 0.8);
+  Random rng(11);
+  for (int iz = 0; iz < 10; ++iz)
+    for (int iy = 0; iy < 8; ++iy)
+      for (int ix = 0; ix < 8; ++ix) {
+        const Vec3 centre{(ix - 3.5) * 0.007, (iy - 3.5) * 0.007, 0.004 + iz * 0.007};
+        test::add_sphere(w, 0.003, centre + rng.unit_vector() * 0.0002);
+      }
+  for (int i = 0; i < 40000; ++i) ASSERT_TRUE(w.step().ok());
+  const long before = g_allocations.load();
+  std::size_t contacts = 0, allocating_steps = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const long at = g_allocations.load();
+    ASSERT_TRUE(w.step().ok());
+    allocating_steps += g_allocations.load() != at;
+    contacts += w.contacts().size();
+  }
+  EXPECT_GT(contacts, 3000u * 500u);  // the heap is in contact throughout (~535 per step)
+  // None here; a few are allowed for a thread's list reaching a new high-water mark (which
+  // thread takes which pairs varies from step to step).
+  EXPECT_LE(allocating_steps, 5u);
+  EXPECT_LE(g_allocations.load() - before, 20);
+}
+
 }  // namespace
 }  // namespace tridem
