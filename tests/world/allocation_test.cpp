@@ -10,6 +10,25 @@ namespace {
 
 using test::value;
 
+// Over `steps` steps: the contacts summed over the steps, the steps that allocated, and the
+// allocations in all.
+struct Allocations {
+  std::size_t contacts = 0, allocating_steps = 0;
+  long allocations = 0;
+};
+Allocations count_allocations(World& w, int steps) {
+  Allocations out;
+  const long before = g_allocations.load();
+  for (int i = 0; i < steps; ++i) {
+    const long at = g_allocations.load();
+    EXPECT_TRUE(w.step().ok());
+    out.allocating_steps += g_allocations.load() != at;
+    out.contacts += w.contacts().size();
+  }
+  out.allocations = g_allocations.load() - before;
+  return out;
+}
+
 // Spheres and granulates thrown into the SPEC §6 funnel, closed by a floor: after 0.2 s (the pile
 // forming: contacts made and broken every step), almost every step allocates nothing. A scratch
 // buffer that grows to a new high-water mark (a pair with more elements than any before, more
@@ -24,17 +43,10 @@ TEST(Allocation, AStepAllocatesNothingOnceItsBuffersHaveGrown) {
   test::add_funnel_lattice(w, rng, 4, 0.5, 0.0,
                            [](int ix, int iy, int iz) { return (ix + iy + iz) % 2 ? 20 : 0; });
   for (int i = 0; i < 20000; ++i) ASSERT_TRUE(w.step().ok());
-  const long before = g_allocations.load();
-  std::size_t contacts = 0, allocating_steps = 0;
-  for (int i = 0; i < 3000; ++i) {
-    const long at = g_allocations.load();
-    ASSERT_TRUE(w.step().ok());
-    allocating_steps += g_allocations.load() != at;
-    contacts += w.contacts().size();
-  }
-  EXPECT_GT(contacts, 3000u * 10u);  // the pile is in contact throughout (~18 per step)
-  EXPECT_LE(allocating_steps, 30u);
-  EXPECT_LE(g_allocations.load() - before, 100);
+  const Allocations a = count_allocations(w, 3000);
+  EXPECT_GT(a.contacts, 3000u * 10u);  // the pile is in contact throughout (~18 per step)
+  EXPECT_LE(a.allocating_steps, 30u);
+  EXPECT_LE(a.allocations, 100);
 }
 
 // The same in threads: 640 spheres (every stage, the broad phase's check and search too, runs on
@@ -57,19 +69,12 @@ TEST(Allocation, AThreadedStepAllocatesNothingOnceItsBuffersHaveGrown) {
         test::add_sphere(w, 0.003, centre + rng.unit_vector() * 0.0002);
       }
   for (int i = 0; i < 40000; ++i) ASSERT_TRUE(w.step().ok());
-  const long before = g_allocations.load();
-  std::size_t contacts = 0, allocating_steps = 0;
-  for (int i = 0; i < 3000; ++i) {
-    const long at = g_allocations.load();
-    ASSERT_TRUE(w.step().ok());
-    allocating_steps += g_allocations.load() != at;
-    contacts += w.contacts().size();
-  }
-  EXPECT_GT(contacts, 3000u * 500u);  // the heap is in contact throughout (~535 per step)
+  const Allocations a = count_allocations(w, 3000);
+  EXPECT_GT(a.contacts, 3000u * 500u);  // the heap is in contact throughout (~535 per step)
   // None here; a few are allowed for a thread's list reaching a new high-water mark (which
   // thread takes which pairs varies from step to step).
-  EXPECT_LE(allocating_steps, 5u);
-  EXPECT_LE(g_allocations.load() - before, 20);
+  EXPECT_LE(a.allocating_steps, 5u);
+  EXPECT_LE(a.allocations, 20);
 }
 
 }  // namespace
