@@ -301,7 +301,6 @@ struct World::Impl {
   // while a thread makes them (need_triangle_boxes; lazy_boxes bodies only).
   std::vector<std::uint64_t> box_step;
   std::uint64_t box_epoch = 0;
-  std::size_t eager_boxed = 0;  // this step's moving meshes whose boxes were made with the vertices
   // Scratch of narrow_phase: by candidate, its patch count, then (prefix sums) its first patch.
   std::vector<std::uint32_t> patch_offsets;
 
@@ -405,32 +404,30 @@ struct World::Impl {
                   principal_vertex_pool.data() + shape_pools[body_shape[id]].vertex_begin,
                   w.vertices.size())
             : std::span<const Vec3>(body_mesh(id).vertices);
-    const auto triangles = world_triangles(id);
     const Mat3 r = to_matrix(states[id].orientation);
     const Vec3 x = states[id].position;
+    // The vertices, and their box as they are made (scalars in registers, see below). Stored
+    // coordinate by coordinate: a Vec3 made on the stack and copied was read back in 16 bytes
+    // right after its 8-byte stores, a store-forwarding stall per vertex.
+    double lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf;
+    for (std::size_t i = 0; i < vertices.size(); ++i) {
+      const Vec3 v = r * vertices[i] + x;
+      Vec3& out = w.vertices[i];
+      out.x = v.x;
+      out.y = v.y;
+      out.z = v.z;
+      lx = lx < v.x ? lx : v.x;
+      ly = ly < v.y ? ly : v.y;
+      lz = lz < v.z ? lz : v.z;
+      hx = hx > v.x ? hx : v.x;
+      hy = hy > v.y ? hy : v.y;
+      hz = hz > v.z ? hz : v.z;
+    }
     if (!with_triangle_boxes) {
       assert(lazy_boxes(id));
-      // The box of the vertices, as they are made (scalars in registers, see below).
-      // Stored coordinate by coordinate: a Vec3 made on the stack and copied was read back in
-      // 16 bytes right after its 8-byte stores, a store-forwarding stall per vertex.
-      double lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf;
-      for (std::size_t i = 0; i < vertices.size(); ++i) {
-        const Vec3 v = r * vertices[i] + x;
-        Vec3& out = w.vertices[i];
-        out.x = v.x;
-        out.y = v.y;
-        out.z = v.z;
-        lx = lx < v.x ? lx : v.x;
-        ly = ly < v.y ? ly : v.y;
-        lz = lz < v.z ? lz : v.z;
-        hx = hx > v.x ? hx : v.x;
-        hy = hy > v.y ? hy : v.y;
-        hz = hz > v.z ? hz : v.z;
-      }
       w.box = {{lx, ly, lz}, {hx, hy, hz}};
       return;
     }
-    for (std::size_t i = 0; i < vertices.size(); ++i) w.vertices[i] = r * vertices[i] + x;
     update_triangle_boxes(id);
     if (motions[id] != Motion::free) {
       // Made here on the body's first update (adding it, serial); a kinematic mesh's later
@@ -444,7 +441,7 @@ struct World::Impl {
       o.to_body.shift = -(o.to_body.rotation * x);
       o.planes.clear();
       if (motions[id] == Motion::fixed)
-        for (const auto& tri : triangles)
+        for (const auto& tri : world_triangles(id))
           o.planes.push_back(
               triangle_plane(Triangle{w.vertices[tri[0]], w.vertices[tri[1]], w.vertices[tri[2]]}));
     }
@@ -452,8 +449,10 @@ struct World::Impl {
     // at every triangle, it was stored and reloaded at every triangle (the box stores may alias
     // it), and merged() into a local Aabb it was spilled to the stack and reloaded in halves,
     // which stalled store forwarding (2× the broad phase of the 10.8k hopper). The comparisons
-    // are merged()'s, operand for operand: the same bits.
-    double lx = inf, ly = inf, lz = inf, hx = -inf, hy = -inf, hz = -inf;
+    // are merged()'s, operand for operand: the same bits. (Not the vertices' box: a vertex on no
+    // triangle would be in it.)
+    lx = ly = lz = inf;
+    hx = hy = hz = -inf;
     for (const Aabb& b : w.triangle_boxes) {
       lx = lx < b.min.x ? lx : b.min.x;
       ly = ly < b.min.y ? ly : b.min.y;
@@ -538,19 +537,6 @@ struct World::Impl {
   // ---- stages -----------------------------------------------------------------------------
   void broad_phase();
   void need_triangle_boxes(BodyId id, ThreadScratch& ts);
-  // Two meshes: the one with fewer triangles is scanned, the other's tree is queried. Every
-  // triangle box grown by the margin lies in the scanned body's box grown by it (its triangles'
-  // boxes lie in the body's box, and rounding the grown bounds is monotone), so when that box
-  // misses the tree body's box there is no candidate and no patch: the narrow phase's first test
-  // of a mesh pair, which needs no triangle box.
-  bool scans_a(const Candidate& c) const {
-    return mesh_world[c.a].triangle_boxes.size() <= mesh_world[c.b].triangle_boxes.size();
-  }
-  bool mesh_boxes_meet(const Candidate& c) const {
-    const bool scan_a = scans_a(c);
-    return overlaps(grown(mesh_world[scan_a ? c.a : c.b].box, box_margin),
-                    mesh_world[scan_a ? c.b : c.a].box);
-  }
   void narrow_phase();
   void contact_update();
   void compute_forces();
@@ -915,15 +901,18 @@ void World::Impl::broad_phase() {
   const auto nm = static_cast<std::int64_t>(moving.size());
   // World geometry of moving meshes, each on the thread that integrates the body (whether the
   // last step's pair stages ran in threads: this step's are decided after the broad phase).
-#pragma omp parallel for schedule(static) num_threads(nt) if (thread_moving())
+  std::size_t eager = 0;
+#pragma omp parallel for schedule(static) num_threads(nt) if (thread_moving()) reduction(+ : eager)
   for (std::int64_t kk = 0; kk < nm; ++kk) {
     const BodyId i = moving[static_cast<std::size_t>(kk)];
-    if (kinds[i] == BodyKind::mesh) update_mesh_world(i, !lazy_boxes(i));
+    if (kinds[i] != BodyKind::mesh) continue;
+    const bool boxes = !lazy_boxes(i);
+    update_mesh_world(i, boxes);
+    eager += boxes;
   }
+  stats.boxed_meshes = eager;  // the narrow phase adds the lazy ones it boxes
   ++box_epoch;
   box_step.resize(states.size(), 0);
-  eager_boxed = 0;
-  for (const BodyId i : moving) eager_boxed += kinds[i] == BodyKind::mesh && !lazy_boxes(i);
   // A removed particle stays in the broad phase's list where it was removed (its state no longer
   // changes), so that a removal does not force a rebuild of the Verlet list, which it did while
   // the 10.8k hopper spills (a rebuild every 3 steps, 1.6 ms per step); its pairs are skipped
@@ -1166,13 +1155,22 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   const Candidate c = candidates[k];
   const double eps = settings.contact_range;
   plane_normals[k] = Vec3{};  // none unless separating_slabs finds one
-  // Two meshes whose boxes miss (most Verlet-list pairs): this test comes before anything else
-  // is read (see mesh_boxes_meet). Triangle boxes are read only after need_triangle_boxes.
+  // Two meshes: the one with fewer triangles is scanned, the other's tree is queried. Every
+  // triangle box grown by the margin lies in the scanned body's box grown by it (its triangles'
+  // boxes lie in the body's box, and rounding the grown bounds is monotone), so when that box
+  // misses the tree body's box there is no candidate and no patch: most Verlet-list pairs, so
+  // this test comes before anything else is read. It needs no triangle box: those are read only
+  // after need_triangle_boxes.
   const bool meshes = kinds[c.a] == BodyKind::mesh && kinds[c.b] == BodyKind::mesh;
-  const bool scan_a = meshes && scans_a(c);
-  if (meshes && !mesh_boxes_meet(c)) {
-    ts.culled += mesh_world[c.a].triangle_boxes.size() * mesh_world[c.b].triangle_boxes.size();
-    return;
+  const bool scan_a =
+      meshes && mesh_world[c.a].triangle_boxes.size() <= mesh_world[c.b].triangle_boxes.size();
+  if (meshes) {
+    const MeshWorld& ws = mesh_world[scan_a ? c.a : c.b];
+    const MeshWorld& wt = mesh_world[scan_a ? c.b : c.a];
+    if (!overlaps(grown(ws.box, box_margin), wt.box)) {
+      ts.culled += ws.triangle_boxes.size() * wt.triangle_boxes.size();
+      return;
+    }
   }
   // Previous patches of this pair (found for every candidate at once in narrow_phase).
   const auto lo = previous_contacts.begin() + previous_range[k].first;
@@ -1589,7 +1587,6 @@ void World::Impl::narrow_phase() {
   }
   stats.triangle_pairs_tested = stats.triangle_pairs_culled = stats.cached_queries = 0;
   stats.cached_pairs = 0;
-  stats.boxed_meshes = eager_boxed;
   for (const ThreadScratch& ts : scratch) {
     stats.triangle_pairs_tested += ts.tested;
     stats.triangle_pairs_culled += ts.culled;
