@@ -3,13 +3,21 @@
 // state on each thread count, so every thread count does exactly the same work (the state hashes
 // printed must agree). Prints one line per thread count and appends it to a CSV file.
 //
-//   build/bench/hopper_bench [--from S] [--steps N] [--warmup N] [--threads 1,2] [--csv FILE]
-//                            [--label L] [--state FILE] [--set KEY=VALUE ...] scenario.toml
+//   build/bench/hopper_bench [--from S] [--steps N] [--warmup N] [--threads 1,2] [--rounds R]
+//                            [--csv FILE] [--label L] [--state FILE] [--set KEY=VALUE ...]
+//                            scenario.toml
 //
 // --warmup N steps (default 0) are run untimed after the state is restored, on every thread
 // count: the first step after a restore sizes every buffer of the step (the contact lists, the
 // caches by candidate pair), and with 100 000 bodies its page faults took most of a 20-step
 // timing. The steps timed and the hash printed are those after the warm-up.
+//
+// --rounds R (default 1) times every thread count R times, in turn (1, 2, 1, 2, ...), and keeps
+// each one's fastest round (the CSV gets that one): on a shared host the steal of the second
+// core changes within minutes, and alternating spreads it over the thread counts alike. With
+// more than one thread count the speed-up over the first is printed. A state hash that differs
+// between rounds or thread counts stops the benchmark with an error (the run is not
+// deterministic).
 //
 // --state FILE keeps the state at `from` between runs (written when missing, read otherwise:
 // for timing a change without simulating to `from` again; the world refuses a state of
@@ -96,6 +104,7 @@ int main(int argc, char** argv) {
   double from = 0.2;
   long steps = 1000;
   long warmup = 0;
+  long rounds = 1;
   std::vector<int> threads{1, 2};
   std::string csv, label, file, state_file;
   std::vector<std::string> overrides;
@@ -115,6 +124,10 @@ int main(int argc, char** argv) {
       const double v = number(a, next());
       if (v != std::floor(v) || v < 0 || v > 1e9) fail("--warmup: a whole number >= 0 expected");
       warmup = static_cast<long>(v);
+    } else if (a == "--rounds") {
+      const double v = number(a, next());
+      if (v != std::floor(v) || v < 1 || v > 1000) fail("--rounds: a whole number >= 1 expected");
+      rounds = static_cast<long>(v);
     } else if (a == "--threads") {
       threads = parse_list(next());
     } else if (a == "--csv") {
@@ -188,7 +201,13 @@ int main(int argc, char** argv) {
   }
   std::printf("%-28s %9s %4s %3s %10s %12s %10s %10s %16s\n", "case", "particles", "tri", "thr",
               "ms/step", "p-steps/s", "patches", "tri pairs", "hash");
-  for (const int nt : threads) {
+  // One timing: a world on nt threads, restored to the state, warmed up, `steps` steps timed.
+  struct Timing {
+    double wall = 0, patches = 0, pairs = 0, candidates = 0, cached = 0, dt = 0, heap = 0, rss = 0;
+    std::string hash;
+    StepProfile profile;
+  };
+  auto time_once = [&](int nt) {
     World w = build(file, overrides, nt);
     Result<void> r = w.restore_state(blob.data(), blob.size());
     if (!r) fail(r.error().message);
@@ -196,38 +215,73 @@ int main(int argc, char** argv) {
       const StepStatus st = w.step();
       if (!st.ok()) fail(fmt::format("warm-up step {}: {}", i, st.message));
     }
-    double patches = 0, pairs = 0, candidates = 0, cached = 0;
+    Timing t;
     const StepProfile before = w.total_profile();
     const auto t0 = std::chrono::steady_clock::now();
     for (long i = 0; i < steps; ++i) {
       const StepStatus st = w.step();
       if (!st.ok()) fail(fmt::format("step {}: {}", i, st.message));
-      patches += static_cast<double>(w.stats().patches);
-      pairs += static_cast<double>(w.stats().triangle_pairs_tested);
-      candidates += static_cast<double>(w.stats().candidate_pairs);
-      cached += static_cast<double>(w.stats().cached_pairs);
+      t.patches += static_cast<double>(w.stats().patches);
+      t.pairs += static_cast<double>(w.stats().triangle_pairs_tested);
+      t.candidates += static_cast<double>(w.stats().candidate_pairs);
+      t.cached += static_cast<double>(w.stats().cached_pairs);
     }
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double ms = 1e3 * wall / static_cast<double>(steps);
-    const double rate = static_cast<double>(particles) * static_cast<double>(steps) / wall;
-    const std::string hash = fmt::format("{:016x}", w.state_hash());
-    std::printf("%-28s %9zu %4d %3d %10.3f %12.4g %10.1f %10.4g %16s\n", label.c_str(), particles,
-                triangles, nt, ms, rate, patches / steps, pairs / steps, hash.c_str());
-    const StepProfile prof = w.total_profile() - before;
-    const double per = 1e3 / static_cast<double>(steps);
+    t.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    t.profile = w.total_profile() - before;
+    t.hash = fmt::format("{:016x}", w.state_hash());
+    t.dt = w.time_step();
+    t.heap = heap_mib();
+    t.rss = peak_rss_mib();
+    return t;
+  };
+  auto print = [&](int nt, const Timing& t, const char* note) {
+    const double n = static_cast<double>(steps);
+    std::printf("%-28s %9zu %4d %3d %10.3f %12.4g %10.1f %10.4g %16s%s\n", label.c_str(), particles,
+                triangles, nt, 1e3 * t.wall / n, static_cast<double>(particles) * n / t.wall,
+                t.patches / n, t.pairs / n, t.hash.c_str(), note);
+    const StepProfile& prof = t.profile;
+    const double per = 1e3 / n;
     std::printf(
         "%-28s   stages [ms/step]: broad %.3f  narrow %.3f  update %.3f  forces %.3f  "
         "integrate %.3f  (candidate pairs %.0f, mesh pairs from the pair cache %.0f)\n",
         "", prof.broad_phase * per, prof.narrow_phase * per, prof.contact_update * per,
-        prof.forces * per, prof.integration * per, candidates / static_cast<double>(steps),
-        cached / static_cast<double>(steps));
+        prof.forces * per, prof.integration * per, t.candidates / n, t.cached / n);
     std::fflush(stdout);
+  };
+  // Round after round, each thread count in turn, and each one's fastest round kept: on a shared
+  // host the second core's speed changes within minutes, and alternating spreads that over all
+  // thread counts alike.
+  std::vector<Timing> best(threads.size());
+  for (long round = 0; round < rounds; ++round) {
+    for (std::size_t k = 0; k < threads.size(); ++k) {
+      const Timing t = time_once(threads[k]);
+      print(threads[k], t, rounds > 1 ? fmt::format("  (round {})", round + 1).c_str() : "");
+      if (!best[k].hash.empty() && t.hash != best[k].hash)
+        fail(
+            fmt::format("round {} on {} threads ended in state {}, another round in {}: the run "
+                        "is not deterministic",
+                        round + 1, threads[k], t.hash, best[k].hash));
+      if (best[k].hash.empty() || t.wall < best[k].wall) best[k] = t;
+    }
+  }
+  for (std::size_t k = 0; k < threads.size(); ++k) {
+    if (rounds > 1) print(threads[k], best[k], fmt::format("  fastest of {}", rounds).c_str());
+    if (k > 0)
+      std::printf("%-28s   %d threads: %.2fx the speed of %d\n", "", threads[k],
+                  best[0].wall / best[k].wall, threads[0]);
     if (out)
       std::fprintf(out, "%s,%zu,%d,%d,%g,%ld,%.6g,%.4f,%.6g,%.1f,%.1f,%s,%.1f,%.1f\n",
-                   label.c_str(), particles, triangles, nt, from, steps, w.time_step(), ms, rate,
-                   patches / steps, pairs / steps, hash.c_str(), heap_mib(), peak_rss_mib());
+                   label.c_str(), particles, triangles, threads[k], from, steps, best[k].dt,
+                   1e3 * best[k].wall / static_cast<double>(steps),
+                   static_cast<double>(particles) * static_cast<double>(steps) / best[k].wall,
+                   best[k].patches / static_cast<double>(steps),
+                   best[k].pairs / static_cast<double>(steps), best[k].hash.c_str(), best[k].heap,
+                   best[k].rss);
   }
+  for (std::size_t k = 1; k < threads.size(); ++k)
+    if (best[k].hash != best[0].hash)
+      fail(fmt::format("{} threads ended in state {}, {} in {}: the run is not deterministic",
+                       threads[k], best[k].hash, threads[0], best[0].hash));
   if (out) std::fclose(out);
   return 0;
 }

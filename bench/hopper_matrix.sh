@@ -11,7 +11,8 @@
 #
 # With STATES=DIR the saved states are kept in DIR and read back by the next run (the 10.8k
 # hopper's state at 0.3 s takes ~9 minutes to simulate). ONLY=10.8k,100k runs only those
-# rows and appends them to the CSV.
+# rows and appends them to the CSV. ROUNDS=R times every row's thread counts R times in turn
+# and keeps each one's fastest (hopper_bench --rounds; default 1).
 #
 # Every row's time is the same steps from the same saved state on each thread count (the state
 # hashes of a case agree). Run it on an otherwise idle machine: the figures are wall times.
@@ -20,6 +21,7 @@ here="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$here/build}"
 csv="${2:-$here/bench/results/hopper.csv}"
 bench="$build/bench/hopper_bench"
+rounds="--rounds ${ROUNDS:-1}"
 [ -x "$bench" ] || { echo "hopper_matrix: $bench not built (cmake --build $build --target hopper_bench)" >&2; exit 1; }
 [ -n "${ONLY:-}" ] || rm -f "$csv"
 mkdir -p "$(dirname "$csv")"
@@ -33,22 +35,22 @@ cores="${csv%.csv}_cores.txt"
 state() { if [ -n "${STATES:-}" ]; then mkdir -p "$STATES" && echo "--state $STATES/$1.bin"; fi; }
 want() { [ -z "${ONLY:-}" ] || [[ ",$ONLY," == *",$1,"* ]]; }
 if want 1k; then
-  "$bench" --csv "$csv" --from 0.2 --steps 2000 --label "1k spheres" $(state spheres_1k) "$spheres"
+  "$bench" $rounds --csv "$csv" --from 0.2 --steps 2000 --label "1k spheres" $(state spheres_1k) "$spheres"
   for t in 10 20 40 60; do
-    "$bench" --csv "$csv" --from 0.2 --steps 300 --label "1k granulates $t" $(state g${t}_1k) \
+    "$bench" $rounds --csv "$csv" --from 0.2 --steps 300 --label "1k granulates $t" $(state g${t}_1k) \
       --set lattice.triangles=$t "$granulates"
   done
 fi
 if want 10.8k; then
-  "$bench" --csv "$csv" --from 0.1 --steps 200 --label "10.8k granulates 20" $(state g20_10k8_01) \
+  "$bench" $rounds --csv "$csv" --from 0.1 --steps 200 --label "10.8k granulates 20" $(state g20_10k8_01) \
     --set lattice.triangles=20 --set 'lattice.count=[30,30,12]' "$granulates"
-  "$bench" --csv "$csv" --from 0.3 --steps 100 --label "10.8k granulates 20 full" \
+  "$bench" $rounds --csv "$csv" --from 0.3 --steps 100 --label "10.8k granulates 20 full" \
     $(state g20_10k8_03) --set lattice.triangles=20 --set 'lattice.count=[30,30,12]' "$granulates"
 fi
 if want 100k; then
   # 3 untimed steps first: the first step sizes the step's buffers, whose page faults for
   # 100 000 bodies would dominate 20 timed steps.
-  "$bench" --csv "$csv" --from 0 --warmup 3 --steps 20 --label "100k granulates 20" \
+  "$bench" $rounds --csv "$csv" --from 0 --warmup 3 --steps 20 --label "100k granulates 20" \
     --set lattice.triangles=20 --set 'lattice.count=[41,41,60]' "$granulates"
 fi
 [ -x "$probe" ] && "$probe" >> "$cores" && cat "$cores"

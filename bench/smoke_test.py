@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """The benchmarks run as a user runs them (a smoke test, not a timing): hopper_bench gives the
-same state hash on 1 and 2 threads, writes its CSV, reuses a saved state and names bad input;
+same state hash on 1 and 2 threads, writes its CSV, reuses a saved state, alternates rounds of
+thread counts and names bad input;
 memory_bench prints a positive size per body, a shared shape costing less than shapes of their
 own; cores_probe prints its three figures.
 
@@ -48,6 +49,19 @@ check(second.returncode == 0 and "read from" in second.stderr, "--state is read 
 rows2 = list(csv.DictReader(open(csv_path)))
 check(len(rows2) == 4 and rows2[2]["state_hash"] == rows[0]["state_hash"],
       "the saved state continues to the same hash")
+rounds_csv = os.path.join(work, "rounds.csv")
+third = run(hopper_bench, "--from", "0.05", "--steps", "10", "--threads", "1,2", "--rounds", "2",
+            "--csv", rounds_csv, "--state", state, scenario)
+check(third.returncode == 0, f"hopper_bench --rounds runs: {third.stderr}")
+check(third.stdout.count("(round 2)") == 2 and third.stdout.count("fastest of 2") == 2,
+      f"--rounds 2 times each thread count twice and prints the fastest: {third.stdout}")
+check("2 threads: " in third.stdout and "x the speed of 1" in third.stdout,
+      "the speed-up over one thread is printed")
+rows3 = list(csv.DictReader(open(rounds_csv))) if os.path.exists(rounds_csv) else []
+check(len(rows3) == 2 and [r["threads"] for r in rows3] == ["1", "2"],
+      "--rounds writes one CSV row per thread count")
+bad = run(hopper_bench, "--rounds", "0", scenario)
+check(bad.returncode != 0 and "--rounds" in bad.stderr, "a bad round count is named")
 bad = run(hopper_bench, "--from", "0.2", "--steps", "5", "--state", state, scenario)
 check(bad.returncode != 0 and "not --from" in bad.stderr, f"a state at another time is refused: {bad.stderr}")
 bad = run(hopper_bench, "--bogus", scenario)
