@@ -11,6 +11,7 @@
 
 #include "tridem/dynamics/rigid_body.hpp"
 #include "tridem/math/quat.hpp"
+#include "tridem/math/sincos.hpp"
 
 namespace tridem {
 namespace {
@@ -83,9 +84,10 @@ Quat renormalized(const Quat& q) {
 Quat world_rotation(const Vec3& w, double dt) {
   const double n = norm(w);
   if (n == 0.0) return {};
-  const double half = 0.5 * n * dt;
-  const double k = std::sin(half) / n;
-  return {std::cos(half), w.x * k, w.y * k, w.z * k};
+  double sn, c;
+  small_angle_sincos(0.5 * n * dt, sn, c);
+  const double k = sn / n;
+  return {c, w.x * k, w.y * k, w.z * k};
 }
 
 // The exact flow of T_K = L_K² / (2 I_K) for a time h (DLM 1997, eq. for the free rotor about
@@ -99,8 +101,8 @@ Quat world_rotation(const Vec3& w, double dt) {
 template <int K>
 inline void free_rotor_flow(Quat& q, Vec3& l_body, double inv_inertia_k, double h) {
   constexpr int j = (K + 1) % 3, l = (K + 2) % 3;
-  const double half = 0.5 * h * l_body[K] * inv_inertia_k;
-  const double c = std::cos(half), sn = std::sin(half);
+  double sn, c;
+  small_angle_sincos(0.5 * h * l_body[K] * inv_inertia_k, sn, c);
   const double cos_t = 1.0 - 2.0 * sn * sn, sin_t = 2.0 * sn * c;
 
   const double lj = l_body[j], ll = l_body[l];

@@ -1,12 +1,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <type_traits>
 
 #include "tridem/math/mat3.hpp"
 #include "tridem/math/quat.hpp"
 #include "tridem/math/random.hpp"
+#include "tridem/math/sincos.hpp"
 #include "tridem/math/vec3.hpp"
 
 namespace tridem {
@@ -101,6 +103,74 @@ TEST(Random, ReproducibleUniformAndIsotropic) {
   EXPECT_NEAR(sum2 / n - (sum / n) * (sum / n), 1.0 / 12.0, 2e-3);
   mean /= n;
   EXPECT_LT(norm(mean), 6.5e-3);
+}
+
+// The error of d against the exact value v (an oracle 2^11 times finer than double), in units of
+// the spacing of doubles between d and v (at a power of two the spacing below is half the one
+// above: a cosine just below 1 is measured in the spacing below 1).
+double ulps(double d, long double v) {
+  const double toward = static_cast<long double>(d) < v ? std::numeric_limits<double>::infinity()
+                                                        : -std::numeric_limits<double>::infinity();
+  const double spacing = std::fabs(std::nextafter(d, toward) - d);
+  return static_cast<double>(std::fabs(static_cast<long double>(d) - v) /
+                             static_cast<long double>(spacing));
+}
+
+// small_angle_sincos against long double sinl/cosl (64-bit significands: their own error, ~1 ulp
+// of long double, is 2^-11 of a double ulp). Its claim: within 0.5 ulp plus ~1e-3 ulp of the
+// exact value (sincos.hpp); the bound 0.51 leaves room for that and the oracle's error. It fails
+// (0.52 to 0.83 ulp) when the x^7 coefficient is off by 2e-4 or the x^9 or x^8 term is dropped,
+// and by thousands of ulp when the tiny branch starts at 2^-20 instead of 2^-27.
+TEST(SmallAngleSincos, WithinHalfAnUlpOverTheRangeItServes) {
+  Random rng(7);
+  double worst_s = 0.0, worst_c = 0.0;
+  for (int i = 0; i < 400000; ++i) {
+    // Uniform over the range and, for every other sample, log-uniform down to 2^-40 (an angle of
+    // 1e-12 rad per step), with either sign.
+    const double u = rng.uniform(-1.0, 1.0);
+    const double x = i % 2 == 0 ? u * kSmallAngle
+                                : std::copysign(kSmallAngle * std::exp2(-35.0 * std::fabs(u)), u);
+    double s, c;
+    small_angle_sincos(x, s, c);
+    const long double lx = x;
+    worst_s = std::max(worst_s, ulps(s, std::sin(lx)));
+    worst_c = std::max(worst_c, ulps(c, std::cos(lx)));
+  }
+  EXPECT_LE(worst_s, 0.51);
+  EXPECT_LE(worst_c, 0.51);
+  // The ends of the range, and the ends of the tiny branch (|x| < 2^-27: sin x = x, cos x = 1).
+  for (const double x : {kSmallAngle, -kSmallAngle, 0x1.0p-27, 0x1.fffffffffffffp-28, 1e-3}) {
+    double s, c;
+    small_angle_sincos(x, s, c);
+    EXPECT_LE(ulps(s, std::sin(static_cast<long double>(x))), 0.51) << x;
+    EXPECT_LE(ulps(c, std::cos(static_cast<long double>(x))), 0.51) << x;
+  }
+}
+
+TEST(SmallAngleSincos, ZerosSubnormalsAndLargeOrNonFiniteArguments) {
+  double s, c;
+  small_angle_sincos(0.0, s, c);
+  EXPECT_EQ(s, 0.0);
+  EXPECT_FALSE(std::signbit(s));
+  EXPECT_EQ(c, 1.0);
+  small_angle_sincos(-0.0, s, c);
+  EXPECT_EQ(s, 0.0);
+  EXPECT_TRUE(std::signbit(s));  // sin −0 = −0
+  EXPECT_EQ(c, 1.0);
+  const double sub = std::numeric_limits<double>::denorm_min() * 5;
+  small_angle_sincos(sub, s, c);
+  EXPECT_EQ(s, sub);
+  EXPECT_EQ(c, 1.0);
+  // Beyond the range: libm's values exactly.
+  for (const double x : {std::nextafter(kSmallAngle, 1.0), -0.5, 3.0, 1e6}) {
+    small_angle_sincos(x, s, c);
+    EXPECT_EQ(s, std::sin(x)) << x;
+    EXPECT_EQ(c, std::cos(x)) << x;
+  }
+  small_angle_sincos(std::numeric_limits<double>::quiet_NaN(), s, c);
+  EXPECT_TRUE(std::isnan(s) && std::isnan(c));
+  small_angle_sincos(std::numeric_limits<double>::infinity(), s, c);
+  EXPECT_TRUE(std::isnan(s) && std::isnan(c));
 }
 
 }  // namespace
