@@ -120,6 +120,213 @@ inline void free_rotor_flow(Quat& q, Vec3& l_body, double inv_inertia_k, double 
   q.x = u.x, q.y = u.y, q.z = u.z;
 }
 
+// ---------------------------------------------------------------------------------------------
+// integrate_free on kFreeBodyLanes bodies at once (integrate_free_batch). Each operation of
+// integrate_free's path for a body that is not isotropic is written once over the lanes, a loop
+// of kFreeBodyLanes that the compiler turns into packed instructions: per lane the same IEEE
+// operations on the same operands in the same order, so the same bits. The bodies' chains of
+// dependent operations (five sub-rotations in a row) also overlap, where one body at a time left
+// the core waiting on each result.
+
+struct Lanes {
+  double v[kFreeBodyLanes];
+};
+template <class F>
+[[gnu::always_inline]] inline Lanes lanewise(F&& f) {
+  Lanes r;
+  for (int i = 0; i < kFreeBodyLanes; ++i) r.v[i] = f(i);
+  return r;
+}
+[[gnu::always_inline]] inline Lanes operator+(const Lanes& a, const Lanes& b) {
+  return lanewise([&](int i) { return a.v[i] + b.v[i]; });
+}
+[[gnu::always_inline]] inline Lanes operator-(const Lanes& a, const Lanes& b) {
+  return lanewise([&](int i) { return a.v[i] - b.v[i]; });
+}
+[[gnu::always_inline]] inline Lanes operator*(const Lanes& a, const Lanes& b) {
+  return lanewise([&](int i) { return a.v[i] * b.v[i]; });
+}
+[[gnu::always_inline]] inline Lanes operator/(const Lanes& a, const Lanes& b) {
+  return lanewise([&](int i) { return a.v[i] / b.v[i]; });
+}
+[[gnu::always_inline]] inline Lanes operator*(const Lanes& a, double s) {
+  return lanewise([&](int i) { return a.v[i] * s; });
+}
+[[gnu::always_inline]] inline Lanes operator*(double s, const Lanes& a) {
+  return lanewise([&](int i) { return s * a.v[i]; });
+}
+[[gnu::always_inline]] inline Lanes operator+(double s, const Lanes& a) {
+  return lanewise([&](int i) { return s + a.v[i]; });
+}
+[[gnu::always_inline]] inline Lanes operator-(double s, const Lanes& a) {
+  return lanewise([&](int i) { return s - a.v[i]; });
+}
+[[gnu::always_inline]] inline Lanes operator-(const Lanes& a, double s) {
+  return lanewise([&](int i) { return a.v[i] - s; });
+}
+[[gnu::always_inline]] inline Lanes operator-(const Lanes& a) {
+  return lanewise([&](int i) { return -a.v[i]; });
+}
+
+struct Vec3Lanes {
+  Lanes x, y, z;
+};
+struct QuatLanes {
+  Lanes w, x, y, z;
+};
+// vec3.hpp's and quat.hpp's operations, operand for operand.
+[[gnu::always_inline]] inline Vec3Lanes operator+(const Vec3Lanes& a, const Vec3Lanes& b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+[[gnu::always_inline]] inline Vec3Lanes operator*(const Vec3Lanes& a, const Lanes& s) {
+  return {a.x * s, a.y * s, a.z * s};
+}
+[[gnu::always_inline]] inline Vec3Lanes operator*(const Vec3Lanes& a, double s) {
+  return {a.x * s, a.y * s, a.z * s};
+}
+[[gnu::always_inline]] inline Vec3Lanes cwise_mul(const Vec3Lanes& a, const Vec3Lanes& b) {
+  return {a.x * b.x, a.y * b.y, a.z * b.z};
+}
+[[gnu::always_inline]] inline Vec3Lanes cwise_div(const Vec3Lanes& a, const Vec3Lanes& b) {
+  return {a.x / b.x, a.y / b.y, a.z / b.z};
+}
+[[gnu::always_inline]] inline Vec3Lanes cross(const Vec3Lanes& a, const Vec3Lanes& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+[[gnu::always_inline]] inline Lanes dot(const Vec3Lanes& a, const Vec3Lanes& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+// rotate(q, v) = v + q.w t + u × t, t = 2 (u × v), u = (q.x, q.y, q.z); 2.0 * w and q.w * t are
+// Vec3 × double (each component times the scalar).
+[[gnu::always_inline]] inline Vec3Lanes rotate(const QuatLanes& q, const Vec3Lanes& v) {
+  const Vec3Lanes u{q.x, q.y, q.z};
+  const Vec3Lanes t = cross(u, v) * 2.0;
+  return (v + t * q.w) + cross(u, t);
+}
+
+// small_angle_sincos per lane: the polynomials on every lane, then x and 1 where x² is below
+// the tiny bound, then libm where |x| > 2^-5 (or NaN), as the scalar function decides.
+[[gnu::always_inline]] inline void small_angle_sincos(const Lanes& x, Lanes& s, Lanes& c) {
+  const Lanes x2 = x * x;
+  s = small_angle_sin(x, x2);
+  c = small_angle_cos(x2);
+  for (int i = 0; i < kFreeBodyLanes; ++i) {
+    const bool tiny = x2.v[i] < kTinyAngleSquared;
+    s.v[i] = tiny ? x.v[i] : s.v[i];
+    c.v[i] = tiny ? 1.0 : c.v[i];
+  }
+  for (int i = 0; i < kFreeBodyLanes; ++i)
+    if (!(std::fabs(x.v[i]) <= kSmallAngle)) [[unlikely]]
+      tridem::small_angle_sincos(x.v[i], s.v[i], c.v[i]);
+}
+
+// free_rotor_flow on lanes; l_body is indexed by the axis.
+template <int K>
+[[gnu::always_inline]] inline void free_rotor_flow(QuatLanes& q, Lanes (&l_body)[3],
+                                                   const Lanes& inv_inertia_k, double h) {
+  constexpr int j = (K + 1) % 3, l = (K + 2) % 3;
+  Lanes sn, c;
+  small_angle_sincos(0.5 * h * l_body[K] * inv_inertia_k, sn, c);
+  const Lanes cos_t = 1.0 - 2.0 * sn * sn, sin_t = 2.0 * sn * c;
+
+  const Lanes lj = l_body[j], ll = l_body[l];
+  l_body[j] = cos_t * lj + sin_t * ll;
+  l_body[l] = cos_t * ll - sin_t * lj;
+
+  Lanes u[3] = {q.x, q.y, q.z};
+  const Lanes w = q.w;
+  const Lanes uk = u[K], uj = u[j], ul = u[l];
+  q.w = w * c - sn * uk;
+  u[K] = c * uk + sn * w;
+  u[j] = c * uj + sn * ul;
+  u[l] = c * ul - sn * uj;
+  q.x = u[0], q.y = u[1], q.z = u[2];
+}
+
+// renormalized per lane: norm2_minus_one's error-free sums on every lane, and a lane that is not
+// near unit (the scalar function's first branch) taken again by the scalar function.
+[[gnu::always_inline]] inline void two_square(const Lanes& a, Lanes& hi, Lanes& lo) {
+  constexpr double veltkamp = 134217729.0;
+  const Lanes c = veltkamp * a;
+  const Lanes ah = c - (c - a), al = a - ah;
+  hi = a * a;
+  lo = ((ah * ah - hi) + 2.0 * ah * al) + al * al;
+}
+[[gnu::always_inline]] inline void two_sum(const Lanes& a, const Lanes& b, Lanes& s, Lanes& e) {
+  s = a + b;
+  const Lanes bb = s - a;
+  e = (a - (s - bb)) + (b - bb);
+}
+[[gnu::always_inline]] inline QuatLanes renormalized(const QuatLanes& q) {
+  Lanes hw, lw, hx, lx, hy, ly, hz, lz;
+  two_square(q.w, hw, lw);
+  two_square(q.x, hx, lx);
+  two_square(q.y, hy, ly);
+  two_square(q.z, hz, lz);
+  Lanes s1, e1, s2, e2, s3, e3;
+  two_sum(hw, hx, s1, e1);
+  two_sum(s1, hy, s2, e2);
+  two_sum(s2, hz, s3, e3);
+  const Lanes d = (s3 - 1.0) + ((e1 + e2 + e3) + ((lw + lx) + (ly + lz)));
+  const Lanes g = -0.5 * d;
+  QuatLanes r{q.w + q.w * g, q.x + q.x * g, q.y + q.y * g, q.z + q.z * g};
+  for (int i = 0; i < kFreeBodyLanes; ++i)
+    if (!(std::fabs(d.v[i]) < 1e-10)) [[unlikely]] {
+      const Quat p = renormalized(Quat{q.w.v[i], q.x.v[i], q.y.v[i], q.z.v[i]});
+      r.w.v[i] = p.w, r.x.v[i] = p.x, r.y.v[i] = p.y, r.z.v[i] = p.z;
+    }
+  return r;
+}
+
+// The rotation of integrate_free for kFreeBodyLanes bodies that are not isotropic (their
+// translation is integrate_free's, body by body), and kinetic_energy after it into `kinetic`
+// unless that is null.
+void rotate_free_lanes(std::span<const FreeBody> b, double dt, double* kinetic) {
+  auto load = [&](auto&& get) { return lanewise([&](int i) { return get(b[i]); }); };
+  QuatLanes q{load([](const FreeBody& f) { return f.state->orientation.w; }),
+              load([](const FreeBody& f) { return f.state->orientation.x; }),
+              load([](const FreeBody& f) { return f.state->orientation.y; }),
+              load([](const FreeBody& f) { return f.state->orientation.z; })};
+  const Vec3Lanes omega{load([](const FreeBody& f) { return f.state->angular_velocity.x; }),
+                        load([](const FreeBody& f) { return f.state->angular_velocity.y; }),
+                        load([](const FreeBody& f) { return f.state->angular_velocity.z; })};
+  const Vec3Lanes torque{load([](const FreeBody& f) { return f.torque->x; }),
+                         load([](const FreeBody& f) { return f.torque->y; }),
+                         load([](const FreeBody& f) { return f.torque->z; })};
+  const Vec3Lanes inertia{load([](const FreeBody& f) { return f.inertia->inertia.x; }),
+                          load([](const FreeBody& f) { return f.inertia->inertia.y; }),
+                          load([](const FreeBody& f) { return f.inertia->inertia.z; })};
+  const Lanes inv_inertia[3] = {load([](const FreeBody& f) { return f.inertia->inv_inertia.x; }),
+                                load([](const FreeBody& f) { return f.inertia->inv_inertia.y; }),
+                                load([](const FreeBody& f) { return f.inertia->inv_inertia.z; })};
+  const QuatLanes q_inv{q.w, -q.x, -q.y, -q.z};
+  const Vec3Lanes l0 = cwise_mul(inertia, rotate(q_inv, omega)) + rotate(q_inv, torque) * dt;
+  Lanes l_body[3] = {l0.x, l0.y, l0.z};
+  const double h2 = 0.5 * dt;
+  free_rotor_flow<0>(q, l_body, inv_inertia[0], h2);
+  free_rotor_flow<1>(q, l_body, inv_inertia[1], h2);
+  free_rotor_flow<2>(q, l_body, inv_inertia[2], dt);
+  free_rotor_flow<1>(q, l_body, inv_inertia[1], h2);
+  free_rotor_flow<0>(q, l_body, inv_inertia[0], h2);
+  q = renormalized(q);
+  const Vec3Lanes w = rotate(q, cwise_div(Vec3Lanes{l_body[0], l_body[1], l_body[2]}, inertia));
+  for (int i = 0; i < kFreeBodyLanes; ++i) {
+    BodyState& s = *b[i].state;
+    s.orientation = {q.w.v[i], q.x.v[i], q.y.v[i], q.z.v[i]};
+    s.angular_velocity = {w.x.v[i], w.y.v[i], w.z.v[i]};
+  }
+  if (kinetic == nullptr) return;
+  // kinetic_energy's path for a body that is not isotropic: ½ m |v|² + ½ ω_b·(I ∘ ω_b) with
+  // ω_b = Rᵀω, from the state just stored.
+  const Vec3Lanes v{load([](const FreeBody& f) { return f.state->velocity.x; }),
+                    load([](const FreeBody& f) { return f.state->velocity.y; }),
+                    load([](const FreeBody& f) { return f.state->velocity.z; })};
+  const Lanes mass = load([](const FreeBody& f) { return f.inertia->mass; });
+  const Vec3Lanes w_body = rotate(QuatLanes{q.w, -q.x, -q.y, -q.z}, w);
+  const Lanes e = 0.5 * mass * dot(v, v) + 0.5 * dot(w_body, cwise_mul(inertia, w_body));
+  for (int i = 0; i < kFreeBodyLanes; ++i) kinetic[i] = e.v[i];
+}
+
 }  // namespace
 
 bool BodyInertia::valid(double mass, const Vec3& principal_moments) {
@@ -161,24 +368,20 @@ Vec3 angular_momentum(const BodyState& s, const BodyInertia& m) {
   return rotate(q, cwise_mul(m.inertia, rotate(conjugate(q), s.angular_velocity)));
 }
 
-void integrate_free(BodyState& s, const BodyInertia& m, const Vec3& force, const Vec3& torque,
-                    const Vec3& gravity, double dt) {
+namespace {
+
+// Translation: symplectic Euler, kick then drift.
+void translate_free(BodyState& s, const BodyInertia& m, const Vec3& force, const Vec3& gravity,
+                    double dt) {
   // Obstacles are kinematic: with inv_mass = 0 gravity alone would still accelerate them.
   assert(!m.is_obstacle() && "obstacles go through integrate_kinematic, not integrate_free");
   assert(m.inv_inertia.x > 0.0 && m.inv_inertia.y > 0.0 && m.inv_inertia.z > 0.0);
-
-  // Translation: symplectic Euler, kick then drift.
   s.velocity += dt * (force * m.inv_mass + gravity);
   s.position += dt * s.velocity;
+}
 
-  if (m.is_isotropic()) {
-    // I = I·1: L = I ω in any frame, the torque-free ω is constant and the free flow is the exact
-    // rotation about it; no gyroscopic term exists (ω × Iω = 0).
-    s.angular_velocity += torque * (dt * m.inv_inertia.x);
-    s.orientation = renormalized(world_rotation(s.angular_velocity, dt) * s.orientation);
-    return;
-  }
-
+// Rotation of a body that is not isotropic (rotate_free_lanes does the same on lanes).
+void rotate_free(BodyState& s, const BodyInertia& m, const Vec3& torque, double dt) {
   // Body-frame angular momentum after the torque kick: L_b = I ∘ (Rᵀω) + h Rᵀτ.
   Quat q = s.orientation;
   const Quat q_inv = conjugate(q);
@@ -200,6 +403,52 @@ void integrate_free(BodyState& s, const BodyInertia& m, const Vec3& force, const
   // ulp in a fixed direction, which the ω → L → ω round trip would compound every step into a
   // drift of |L| (about 1e-11 over 1e5 steps).
   s.angular_velocity = rotate(s.orientation, cwise_div(l_body, m.inertia));
+}
+
+}  // namespace
+
+void integrate_free(BodyState& s, const BodyInertia& m, const Vec3& force, const Vec3& torque,
+                    const Vec3& gravity, double dt) {
+  translate_free(s, m, force, gravity, dt);
+  if (m.is_isotropic()) {
+    // I = I·1: L = I ω in any frame, the torque-free ω is constant and the free flow is the exact
+    // rotation about it; no gyroscopic term exists (ω × Iω = 0).
+    s.angular_velocity += torque * (dt * m.inv_inertia.x);
+    s.orientation = renormalized(world_rotation(s.angular_velocity, dt) * s.orientation);
+    return;
+  }
+  rotate_free(s, m, torque, dt);
+}
+
+void integrate_free_batch(std::span<const FreeBody> bodies, const Vec3& gravity, double dt,
+                          std::span<double> kinetic) {
+  assert(kinetic.empty() || kinetic.size() == bodies.size());
+  const bool energies = !kinetic.empty();
+  FreeBody lanes[kFreeBodyLanes];
+  std::size_t lane_of[kFreeBodyLanes];  // their places in `bodies`
+  std::size_t n = 0;
+  double lane_kinetic[kFreeBodyLanes];
+  for (std::size_t k = 0; k < bodies.size(); ++k) {
+    const FreeBody& b = bodies[k];
+    if (b.inertia->is_isotropic()) {
+      integrate_free(*b.state, *b.inertia, *b.force, *b.torque, gravity, dt);
+      if (energies) kinetic[k] = kinetic_energy(*b.state, *b.inertia);
+      continue;
+    }
+    translate_free(*b.state, *b.inertia, *b.force, gravity, dt);
+    lane_of[n] = k;
+    lanes[n++] = b;
+    if (n == kFreeBodyLanes) {
+      rotate_free_lanes(lanes, dt, energies ? lane_kinetic : nullptr);
+      if (energies)
+        for (std::size_t i = 0; i < n; ++i) kinetic[lane_of[i]] = lane_kinetic[i];
+      n = 0;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    rotate_free(*lanes[i].state, *lanes[i].inertia, *lanes[i].torque, dt);
+    if (energies) kinetic[lane_of[i]] = kinetic_energy(*lanes[i].state, *lanes[i].inertia);
+  }
 }
 
 void integrate_kinematic(BodyState& s, double dt) {

@@ -1825,24 +1825,57 @@ StepStatus World::Impl::integrate() {
   body_energy.resize(states.size());
   const Aabb& d = settings.domain;
   // The bodies that broad_phase() listed as moving (none has been removed since), in the same
-  // shares of the threads as their world meshes.
-  const auto nm = static_cast<std::int64_t>(moving.size());
-#pragma omp parallel for schedule(static) num_threads(nt) if (thread_moving())
-  for (std::int64_t kk = 0; kk < nm; ++kk) {
-    const std::size_t i = moving[static_cast<std::size_t>(kk)];
-    if (motions[i] == Motion::kinematic) integrate_kinematic(states[i], step_dt);
-    if (motions[i] != Motion::free) continue;
-    BodyState& s = states[i];
-    integrate_free(s, inertias[i], forces[i], torques[i], g, step_dt);
-    body_kinetic[i] = tridem::kinetic_energy(s, inertias[i]);
-    body_energy[i] = body_energy_term(i, body_kinetic[i]);
-    if (!is_finite(s.position) || !is_finite(s.velocity) || !is_finite(s.angular_velocity))
-      body_check[i] = kNonFinite;
-    else if (s.position.x < d.min.x || s.position.y < d.min.y || s.position.z < d.min.z ||
-             s.position.x > d.max.x || s.position.y > d.max.y || s.position.z > d.max.z)
-      body_check[i] = kOutside;
-    else
-      body_check[i] = kFine;
+  // shares of the threads as their world meshes: OpenMP's schedule(static) of broad_phase's loop
+  // over them, which gives thread t of T the t-th of T contiguous shares, the first n mod T one
+  // longer (libgomp's split; another split would only cost locality).
+  // The free bodies of a share go to integrate_free_batch kBatch at a time (the same bits as one
+  // by one), and are checked after it: a non-finite state, or outside the domain (removed below).
+  const std::size_t nm = moving.size();
+  auto integrate_share = [&](std::size_t lo, std::size_t hi) {
+    constexpr std::size_t kBatch = 4 * kFreeBodyLanes;
+    FreeBody batch[kBatch];
+    BodyId ids[kBatch];
+    double kinetic[kBatch];
+    std::size_t n = 0;
+    auto flush = [&] {
+      integrate_free_batch(std::span<const FreeBody>(batch, n), g, step_dt,
+                           std::span<double>(kinetic, n));
+      for (std::size_t k = 0; k < n; ++k) {
+        const BodyId i = ids[k];
+        const BodyState& s = states[i];
+        body_kinetic[i] = kinetic[k];
+        body_energy[i] = body_energy_term(i, body_kinetic[i]);
+        if (!is_finite(s.position) || !is_finite(s.velocity) || !is_finite(s.angular_velocity))
+          body_check[i] = kNonFinite;
+        else if (s.position.x < d.min.x || s.position.y < d.min.y || s.position.z < d.min.z ||
+                 s.position.x > d.max.x || s.position.y > d.max.y || s.position.z > d.max.z)
+          body_check[i] = kOutside;
+        else
+          body_check[i] = kFine;
+      }
+      n = 0;
+    };
+    for (std::size_t kk = lo; kk < hi; ++kk) {
+      const BodyId i = moving[kk];
+      if (motions[i] == Motion::kinematic) integrate_kinematic(states[i], step_dt);
+      if (motions[i] != Motion::free) continue;
+      batch[n] = {&states[i], &inertias[i], &forces[i], &torques[i]};
+      ids[n++] = i;
+      if (n == kBatch) flush();
+    }
+    flush();
+  };
+  if (thread_moving() && nt > 1) {
+#pragma omp parallel num_threads(nt)
+    {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const auto threads = static_cast<std::size_t>(omp_get_num_threads());
+      const std::size_t q = nm / threads, extra = nm % threads;
+      const std::size_t lo = t * q + std::min(t, extra);
+      integrate_share(lo, lo + q + (t < extra ? 1 : 0));
+    }
+  } else {
+    integrate_share(0, nm);
   }
   ++steps;
   time = static_cast<double>(steps) * dt;

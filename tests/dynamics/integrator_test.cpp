@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -494,6 +496,92 @@ TEST(TorqueFree, IntermediateAxisFlipsOthersAreStable) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// integrate_free_batch is integrate_free on each body, bit for bit, with kinetic_energy after
+// it: for batches of every length up to 13 (whole groups of lanes and tails), bodies of three
+// inertias mixed with spheres (which it integrates one by one), and each lane's special cases —
+// no spin (a tiny angle, sin −0 = −0), a sub-rotation beyond the polynomials' range (libm), an
+// orientation far enough from unit for renormalized's first branch, a NaN torque. A lane that
+// took another lane's input, the rotations' order changed, or any of those cases handled on the
+// lanes differently from integrate_free fails it.
+TEST(FreeBatch, GivesIntegrateFreesBitsForEveryBodyAndItsKineticEnergy) {
+  Random rng(11);
+  const double dt = 1e-5;
+  const Vec3 g{0.0, 0.0, -9.81};
+  const BodyInertia inertias[4] = {
+      BodyInertia::of(1e-3, {1e-8, 1.3e-8, 1.7e-8}), BodyInertia::of(2e-3, {3e-8, 3e-8, 5e-8}),
+      BodyInertia::of(5e-4, {2e-9, 7e-9, 8e-9}),
+      BodyInertia::of(sphere_mass, {sphere_moment, sphere_moment, sphere_moment})};
+  // The same bits in every double, or NaN in both (a NaN's payload is not a result).
+  auto same = [](const BodyState& a, const BodyState& b) {
+    static_assert(sizeof(BodyState) == 13 * sizeof(double));
+    double x[13], y[13];
+    std::memcpy(x, &a, sizeof x);
+    std::memcpy(y, &b, sizeof y);
+    for (int i = 0; i < 13; ++i)
+      if (std::memcmp(&x[i], &y[i], sizeof(double)) != 0 && !(std::isnan(x[i]) && std::isnan(y[i])))
+        return false;
+    return true;
+  };
+  for (std::size_t n = 0; n <= 13; ++n) {
+    for (int trial = 0; trial < 20; ++trial) {
+      std::vector<BodyState> one(n), many(n);
+      std::vector<const BodyInertia*> m(n);
+      std::vector<Vec3> force(n), torque(n);
+      for (std::size_t k = 0; k < n; ++k) {
+        BodyState& s = one[k];
+        s.position = 0.1 * rng.unit_vector();
+        s.velocity = rng.uniform(0.0, 2.0) * rng.unit_vector();
+        s.orientation = random_orientation(rng);
+        s.angular_velocity = rng.uniform(0.0, 300.0) * rng.unit_vector();
+        force[k] = 1e-2 * rng.unit_vector();
+        torque[k] = 1e-6 * rng.uniform(0.0, 1.0) * rng.unit_vector();
+        m[k] = &inertias[rng.uniform(0.0, 1.0) < 0.2 ? 3 : (trial + k) % 3];
+        switch ((trial * 7 + k) % 11) {
+          case 0:  // at rest: every angle is zero, some of them −0
+            s.angular_velocity = {0.0, -0.0, 0.0};
+            torque[k] = {0.0, 0.0, 0.0};
+            break;
+          case 1:  // 2e4 rad/s: sub-angles of 0.1 rad and more, beyond 2^-5
+            s.angular_velocity = 2e4 * rng.unit_vector();
+            break;
+          case 2:  // |q|² − 1 of 1e-8: renormalized's normalisation first
+            s.orientation.w *= 1.0 + 5e-9;
+            break;
+          case 3:
+            if (trial == 5) torque[k].y = std::numeric_limits<double>::quiet_NaN();
+            break;
+          default:
+            break;
+        }
+        many[k] = s;
+      }
+      std::vector<FreeBody> bodies(n);
+      for (std::size_t k = 0; k < n; ++k) bodies[k] = {&many[k], m[k], &force[k], &torque[k]};
+      std::vector<double> kinetic(n, -1.0);
+      integrate_free_batch(bodies, g, dt, kinetic);
+      for (std::size_t k = 0; k < n; ++k) {
+        integrate_free(one[k], *m[k], force[k], torque[k], g, dt);
+        EXPECT_TRUE(same(one[k], many[k]))
+            << "batch of " << n << ", trial " << trial << ", body " << k;
+        const double e = kinetic_energy(one[k], *m[k]);
+        EXPECT_TRUE(std::memcmp(&e, &kinetic[k], sizeof e) == 0 ||
+                    (std::isnan(e) && std::isnan(kinetic[k])))
+            << n << " " << trial << " " << k;
+      }
+    }
+  }
+  // Without `kinetic` the states are the same.
+  BodyState a, b;
+  a.angular_velocity = b.angular_velocity = {10.0, -20.0, 30.0};
+  const Vec3 f{0.0, 0.0, 0.0}, t{1e-7, 0.0, 0.0};
+  std::vector<BodyState> four(4, a);
+  std::vector<FreeBody> bodies;
+  for (BodyState& s : four) bodies.push_back({&s, &inertias[0], &f, &t});
+  integrate_free_batch(bodies, g, dt);
+  integrate_free(b, inertias[0], f, t, g, dt);
+  for (const BodyState& s : four) EXPECT_TRUE(same(s, b));
+}
+
 TEST(Kinematic, ReturnsAfterAFullTurnAndMovesLinearly) {
   // Prescribed v and ω: x(t) = x0 + v t; R(t) = Rot(ω̂, |ω| t) R0, so after |ω| t = π it is the
   // half turn 2 ω̂ω̂ᵀ − 1 applied to R0 (a world-frame rotation: multiplying on the wrong side

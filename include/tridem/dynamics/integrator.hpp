@@ -36,9 +36,10 @@
 //  constant ω: ω ← ω + h τ/I, q ← q_ω(|ω| h) ⊗ q.
 //
 // Everything here is deterministic (no allocation, no virtual call; the only branches are the
-// isotropic fast path, ω = 0 and the renormalisation of a far-from-unit input) and runs per body
-// per step: each of the five sub-rotations costs one sincos of θ/2 (θ itself by the double-angle
-// formulas), the sphere path one.
+// isotropic fast path, ω = 0, angles beyond the polynomials of math/sincos.hpp and the
+// renormalisation of a far-from-unit input) and runs per body per step: each of the five
+// sub-rotations costs one sine and cosine of θ/2 (θ itself by the double-angle formulas), the
+// sphere path one.
 #pragma once
 
 #include <span>
@@ -53,6 +54,23 @@ namespace tridem {
 // here (asserted): gravity would move them; use integrate_kinematic.
 void integrate_free(BodyState& s, const BodyInertia& m, const Vec3& force, const Vec3& torque,
                     const Vec3& gravity, double dt);
+
+// A free body for integrate_free_batch: its state (updated), inertia, force and torque.
+struct FreeBody {
+  BodyState* state;
+  const BodyInertia* inertia;
+  const Vec3* force;
+  const Vec3* torque;
+};
+inline constexpr int kFreeBodyLanes = 4;
+
+// integrate_free on each of `bodies`, with the same bits, for a loop over many bodies: the
+// rotations of bodies that are not isotropic are made kFreeBodyLanes at a time, each operation
+// on all lanes at once (packed instructions), and the last few one by one; isotropic bodies
+// (spheres, whose rotation is one sincos) one by one. With `kinetic` (one per body) it also
+// gets each body's kinetic_energy after the step, the same bits, from the lanes.
+void integrate_free_batch(std::span<const FreeBody> bodies, const Vec3& gravity, double dt,
+                          std::span<double> kinetic = {});
 
 // Prescribed motion of a kinematic obstacle with constant velocity and angular velocity:
 // x ← x + v dt, q ← q_ω(|ω| dt) ⊗ q, the exact rotation by the angle |ω| dt about the world axis
