@@ -327,6 +327,55 @@ void rotate_free_lanes(std::span<const FreeBody> b, double dt, double* kinetic) 
   for (int i = 0; i < kFreeBodyLanes; ++i) kinetic[i] = e.v[i];
 }
 
+// quat.hpp's product a b, operand for operand.
+[[gnu::always_inline]] inline QuatLanes operator*(const QuatLanes& a, const QuatLanes& b) {
+  return {
+      a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+      a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
+}
+
+// The rotation of integrate_free for kFreeBodyLanes isotropic bodies (spheres), and
+// kinetic_energy after it into `kinetic` unless that is null.
+void rotate_isotropic_lanes(std::span<const FreeBody> b, double dt, double* kinetic) {
+  auto load = [&](auto&& get) { return lanewise([&](int i) { return get(b[i]); }); };
+  const QuatLanes q{load([](const FreeBody& f) { return f.state->orientation.w; }),
+                    load([](const FreeBody& f) { return f.state->orientation.x; }),
+                    load([](const FreeBody& f) { return f.state->orientation.y; }),
+                    load([](const FreeBody& f) { return f.state->orientation.z; })};
+  const Vec3Lanes omega{load([](const FreeBody& f) { return f.state->angular_velocity.x; }),
+                        load([](const FreeBody& f) { return f.state->angular_velocity.y; }),
+                        load([](const FreeBody& f) { return f.state->angular_velocity.z; })};
+  const Vec3Lanes torque{load([](const FreeBody& f) { return f.torque->x; }),
+                         load([](const FreeBody& f) { return f.torque->y; }),
+                         load([](const FreeBody& f) { return f.torque->z; })};
+  const Lanes inv_inertia = load([](const FreeBody& f) { return f.inertia->inv_inertia.x; });
+  // ω ← ω + τ (h / I), then world_rotation(ω, h) ⊗ q: the rotation by |ω| h about ω/|ω|
+  // (the identity where ω = 0).
+  const Vec3Lanes w = omega + torque * (dt * inv_inertia);
+  const Lanes n = lanewise([&](int i) { return std::sqrt(dot(w, w).v[i]); });
+  Lanes sn, c;
+  small_angle_sincos(0.5 * n * dt, sn, c);
+  const Lanes k = sn / n;
+  QuatLanes turn{c, w.x * k, w.y * k, w.z * k};
+  for (int i = 0; i < kFreeBodyLanes; ++i)
+    if (n.v[i] == 0.0) turn.w.v[i] = 1.0, turn.x.v[i] = turn.y.v[i] = turn.z.v[i] = 0.0;
+  const QuatLanes r = renormalized(turn * q);
+  for (int i = 0; i < kFreeBodyLanes; ++i) {
+    BodyState& s = *b[i].state;
+    s.angular_velocity = {w.x.v[i], w.y.v[i], w.z.v[i]};
+    s.orientation = {r.w.v[i], r.x.v[i], r.y.v[i], r.z.v[i]};
+  }
+  if (kinetic == nullptr) return;
+  // kinetic_energy's isotropic path: ½ m |v|² + ½ I |ω|².
+  const Vec3Lanes v{load([](const FreeBody& f) { return f.state->velocity.x; }),
+                    load([](const FreeBody& f) { return f.state->velocity.y; }),
+                    load([](const FreeBody& f) { return f.state->velocity.z; })};
+  const Lanes mass = load([](const FreeBody& f) { return f.inertia->mass; });
+  const Lanes moment = load([](const FreeBody& f) { return f.inertia->inertia.x; });
+  const Lanes e = 0.5 * mass * dot(v, v) + 0.5 * moment * dot(w, w);
+  for (int i = 0; i < kFreeBodyLanes; ++i) kinetic[i] = e.v[i];
+}
+
 }  // namespace
 
 bool BodyInertia::valid(double mass, const Vec3& principal_moments) {
@@ -405,50 +454,63 @@ void rotate_free(BodyState& s, const BodyInertia& m, const Vec3& torque, double 
   s.angular_velocity = rotate(s.orientation, cwise_div(l_body, m.inertia));
 }
 
+// Rotation of an isotropic body (rotate_isotropic_lanes does the same on lanes). I = I·1: L = I ω
+// in any frame, the torque-free ω is constant and the free flow is the exact rotation about it;
+// no gyroscopic term exists (ω × Iω = 0).
+void rotate_isotropic(BodyState& s, const BodyInertia& m, const Vec3& torque, double dt) {
+  s.angular_velocity += torque * (dt * m.inv_inertia.x);
+  s.orientation = renormalized(world_rotation(s.angular_velocity, dt) * s.orientation);
+}
+
 }  // namespace
 
 void integrate_free(BodyState& s, const BodyInertia& m, const Vec3& force, const Vec3& torque,
                     const Vec3& gravity, double dt) {
   translate_free(s, m, force, gravity, dt);
-  if (m.is_isotropic()) {
-    // I = I·1: L = I ω in any frame, the torque-free ω is constant and the free flow is the exact
-    // rotation about it; no gyroscopic term exists (ω × Iω = 0).
-    s.angular_velocity += torque * (dt * m.inv_inertia.x);
-    s.orientation = renormalized(world_rotation(s.angular_velocity, dt) * s.orientation);
-    return;
-  }
-  rotate_free(s, m, torque, dt);
+  if (m.is_isotropic())
+    rotate_isotropic(s, m, torque, dt);
+  else
+    rotate_free(s, m, torque, dt);
 }
 
 void integrate_free_batch(std::span<const FreeBody> bodies, const Vec3& gravity, double dt,
                           std::span<double> kinetic) {
   assert(kinetic.empty() || kinetic.size() == bodies.size());
   const bool energies = !kinetic.empty();
-  FreeBody lanes[kFreeBodyLanes];
-  std::size_t lane_of[kFreeBodyLanes];  // their places in `bodies`
-  std::size_t n = 0;
+  // The bodies waiting for a full set of lanes, of each kind, and their places in `bodies`.
+  struct Group {
+    FreeBody body[kFreeBodyLanes];
+    std::size_t place[kFreeBodyLanes];
+    std::size_t n = 0;
+  };
+  Group turning, spheres;
   double lane_kinetic[kFreeBodyLanes];
   for (std::size_t k = 0; k < bodies.size(); ++k) {
     const FreeBody& b = bodies[k];
-    if (b.inertia->is_isotropic()) {
-      integrate_free(*b.state, *b.inertia, *b.force, *b.torque, gravity, dt);
-      if (energies) kinetic[k] = kinetic_energy(*b.state, *b.inertia);
-      continue;
-    }
     translate_free(*b.state, *b.inertia, *b.force, gravity, dt);
-    lane_of[n] = k;
-    lanes[n++] = b;
-    if (n == kFreeBodyLanes) {
-      rotate_free_lanes(lanes, dt, energies ? lane_kinetic : nullptr);
-      if (energies)
-        for (std::size_t i = 0; i < n; ++i) kinetic[lane_of[i]] = lane_kinetic[i];
-      n = 0;
+    const bool isotropic = b.inertia->is_isotropic();
+    Group& g = isotropic ? spheres : turning;
+    g.body[g.n] = b;
+    g.place[g.n++] = k;
+    if (g.n < kFreeBodyLanes) continue;
+    if (isotropic)
+      rotate_isotropic_lanes(g.body, dt, energies ? lane_kinetic : nullptr);
+    else
+      rotate_free_lanes(g.body, dt, energies ? lane_kinetic : nullptr);
+    if (energies)
+      for (std::size_t i = 0; i < g.n; ++i) kinetic[g.place[i]] = lane_kinetic[i];
+    g.n = 0;
+  }
+  // The last few of each kind, one by one.
+  for (const Group* g : {&turning, &spheres})
+    for (std::size_t i = 0; i < g->n; ++i) {
+      const FreeBody& b = g->body[i];
+      if (g == &spheres)
+        rotate_isotropic(*b.state, *b.inertia, *b.torque, dt);
+      else
+        rotate_free(*b.state, *b.inertia, *b.torque, dt);
+      if (energies) kinetic[g->place[i]] = kinetic_energy(*b.state, *b.inertia);
     }
-  }
-  for (std::size_t i = 0; i < n; ++i) {
-    rotate_free(*lanes[i].state, *lanes[i].inertia, *lanes[i].torque, dt);
-    if (energies) kinetic[lane_of[i]] = kinetic_energy(*lanes[i].state, *lanes[i].inertia);
-  }
 }
 
 void integrate_kinematic(BodyState& s, double dt) {

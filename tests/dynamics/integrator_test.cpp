@@ -498,9 +498,10 @@ TEST(TorqueFree, IntermediateAxisFlipsOthersAreStable) {
 // ---------------------------------------------------------------------------------------------
 // integrate_free_batch is integrate_free on each body, bit for bit, with kinetic_energy after
 // it: for batches of every length up to 13 (whole groups of lanes and tails), bodies of three
-// inertias mixed with spheres (which it integrates one by one), and each lane's special cases —
-// no spin (a tiny angle, sin −0 = −0), a sub-rotation beyond the polynomials' range (libm), an
-// orientation far enough from unit for renormalized's first branch, a NaN torque. A lane that
+// inertias mixed with spheres (each kind has its own lanes), and each lane's special cases — no
+// spin (a tiny angle, sin −0 = −0, a sphere's identity turn), a sub-rotation beyond the
+// polynomials' range (libm), an orientation far enough from unit for renormalized's first
+// branch, a NaN torque. A lane that
 // took another lane's input, the rotations' order changed, or any of those cases handled on the
 // lanes differently from integrate_free fails it.
 TEST(FreeBatch, GivesIntegrateFreesBitsForEveryBodyAndItsKineticEnergy) {
@@ -535,7 +536,9 @@ TEST(FreeBatch, GivesIntegrateFreesBitsForEveryBodyAndItsKineticEnergy) {
         s.angular_velocity = rng.uniform(0.0, 300.0) * rng.unit_vector();
         force[k] = 1e-2 * rng.unit_vector();
         torque[k] = 1e-6 * rng.uniform(0.0, 1.0) * rng.unit_vector();
-        m[k] = &inertias[rng.uniform(0.0, 1.0) < 0.2 ? 3 : (trial + k) % 3];
+        // Every fourth trial all spheres, else a third of them.
+        const bool sphere = trial % 4 == 0 || rng.uniform(0.0, 1.0) < 0.3;
+        m[k] = &inertias[sphere ? 3 : (trial + k) % 3];
         switch ((trial * 7 + k) % 11) {
           case 0:  // at rest: every angle is zero, some of them −0
             s.angular_velocity = {0.0, -0.0, 0.0};

@@ -65,10 +65,10 @@ struct FreeBody {
 inline constexpr int kFreeBodyLanes = 4;
 
 // integrate_free on each of `bodies`, with the same bits, for a loop over many bodies: the
-// rotations of bodies that are not isotropic are made kFreeBodyLanes at a time, each operation
-// on all lanes at once (packed instructions), and the last few one by one; isotropic bodies
-// (spheres, whose rotation is one sincos) one by one. With `kinetic` (one per body) it also
-// gets each body's kinetic_energy after the step, the same bits, from the lanes.
+// rotations are made kFreeBodyLanes bodies at a time, those of isotropic bodies (spheres) and
+// of the others apart, each operation on all lanes at once (packed instructions), and the last
+// few of each kind one by one. With `kinetic` (one per body) it also gets each body's
+// kinetic_energy after the step, the same bits, from the lanes.
 void integrate_free_batch(std::span<const FreeBody> bodies, const Vec3& gravity, double dt,
                           std::span<double> kinetic = {});
 
