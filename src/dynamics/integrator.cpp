@@ -30,34 +30,40 @@ Vec3 cwise_div(const Vec3& a, const Vec3& b) { return {a.x / b.x, a.y / b.y, a.z
 Vec3 cwise_mul(const Vec3& a, const Vec3& b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
 
 // a² = hi + lo exactly (Dekker 1971, with Veltkamp's split: no FMA needed). Relies on the IEEE
-// evaluation the project compiles with (-ffp-contract=off, no -ffast-math).
-inline void two_square(double a, double& hi, double& lo) {
+// evaluation the project compiles with (-ffp-contract=off, no -ffast-math). For a double, or
+// for lanes of doubles (rotate_free_lanes below: the same operations lane by lane), likewise
+// two_sum and norm2_minus_one.
+template <class T>
+[[gnu::always_inline]] inline void two_square(const T& a, T& hi, T& lo) {
   constexpr double veltkamp = 134217729.0;  // 2^27 + 1
-  const double c = veltkamp * a;
-  const double ah = c - (c - a), al = a - ah;
+  const T c = veltkamp * a;
+  const T ah = c - (c - a), al = a - ah;
   hi = a * a;
   lo = ((ah * ah - hi) + 2.0 * ah * al) + al * al;
 }
 // a + b = s + e exactly (Knuth's TwoSum).
-inline void two_sum(double a, double b, double& s, double& e) {
+template <class T>
+[[gnu::always_inline]] inline void two_sum(const T& a, const T& b, T& s, T& e) {
   s = a + b;
-  const double bb = s - a;
+  const T bb = s - a;
   e = (a - (s - bb)) + (b - bb);
 }
 // |q|² − 1, correct to a few units of eps² when |q|² is within a factor 2 of 1: the four squares
 // and their sum are error-free transformations, and S − 1 is exact for S in [1/2, 2] (Sterbenz).
-double norm2_minus_one(const Quat& q) {
-  double hw, lw, hx, lx, hy, ly, hz, lz;
-  two_square(q.w, hw, lw);
-  two_square(q.x, hx, lx);
-  two_square(q.y, hy, ly);
-  two_square(q.z, hz, lz);
-  double s1, e1, s2, e2, s3, e3;
+template <class T>
+[[gnu::always_inline]] inline T norm2_minus_one(const T& w, const T& x, const T& y, const T& z) {
+  T hw, lw, hx, lx, hy, ly, hz, lz;
+  two_square(w, hw, lw);
+  two_square(x, hx, lx);
+  two_square(y, hy, ly);
+  two_square(z, hz, lz);
+  T s1, e1, s2, e2, s3, e3;
   two_sum(hw, hx, s1, e1);
   two_sum(s1, hy, s2, e2);
   two_sum(s2, hz, s3, e3);
   return (s3 - 1.0) + ((e1 + e2 + e3) + ((lw + lx) + (ly + lz)));
 }
+double norm2_minus_one(const Quat& q) { return norm2_minus_one(q.w, q.x, q.y, q.z); }
 
 // q/|q|, rounded once per component from an accurate correction. Why not normalized(q): near
 // |q| = 1 its sqrt and division are quantised at the ulp of 1, so |q|² − 1 is left at +0.45 eps
@@ -97,27 +103,39 @@ Quat world_rotation(const Vec3& w, double dt) {
 // (K, j, l) is a cyclic permutation of (0, 1, 2). One sin and one cos of θ/2; the full angle by
 // the double-angle formulas cos θ = 1 − 2 sin²(θ/2) (no cancellation at small θ), sin θ =
 // 2 sin(θ/2) cos(θ/2). Written out per axis so the compiler sees constant indices: no loops, no
-// branches.
-template <int K>
-inline void free_rotor_flow(Quat& q, Vec3& l_body, double inv_inertia_k, double h) {
+// branches. For doubles, or for lanes of doubles (rotate_free_lanes: the same operations lane by
+// lane, sin_cos on lanes below); w and u are q's real and vector parts, l_body is indexed by the
+// axis.
+inline void sin_cos(double x, double& s, double& c) { small_angle_sincos(x, s, c); }
+template <int K, class T>
+[[gnu::always_inline]] inline void free_rotor_flow(T& w, T (&u)[3], T (&l_body)[3],
+                                                   const T& inv_inertia_k, double h) {
   constexpr int j = (K + 1) % 3, l = (K + 2) % 3;
-  double sn, c;
-  small_angle_sincos(0.5 * h * l_body[K] * inv_inertia_k, sn, c);
-  const double cos_t = 1.0 - 2.0 * sn * sn, sin_t = 2.0 * sn * c;
+  T sn, c;
+  sin_cos(0.5 * h * l_body[K] * inv_inertia_k, sn, c);
+  const T cos_t = 1.0 - 2.0 * sn * sn, sin_t = 2.0 * sn * c;
 
-  const double lj = l_body[j], ll = l_body[l];
+  const T lj = l_body[j], ll = l_body[l];
   l_body[j] = cos_t * lj + sin_t * ll;
   l_body[l] = cos_t * ll - sin_t * lj;
 
   // q ⊗ (c, sn e_K) = (w c − sn u_K, c u + sn w e_K + sn u × e_K), u × e_K = u_l e_j − u_j e_l.
-  Vec3 u{q.x, q.y, q.z};
-  const double w = q.w;
-  const double uk = u[K], uj = u[j], ul = u[l];
-  q.w = w * c - sn * uk;
-  u[K] = c * uk + sn * w;
+  const T w0 = w, uk = u[K], uj = u[j], ul = u[l];
+  w = w0 * c - sn * uk;
+  u[K] = c * uk + sn * w0;
   u[j] = c * uj + sn * ul;
   u[l] = c * ul - sn * uj;
-  q.x = u.x, q.y = u.y, q.z = u.z;
+}
+// The symmetric splitting 1(h/2) 2(h/2) 3(h) 2(h/2) 1(h/2) of the free flow.
+template <class T>
+[[gnu::always_inline]] inline void free_flow(T& w, T (&u)[3], T (&l_body)[3],
+                                             const T (&inv_inertia)[3], double dt) {
+  const double h2 = 0.5 * dt;
+  free_rotor_flow<0>(w, u, l_body, inv_inertia[0], h2);
+  free_rotor_flow<1>(w, u, l_body, inv_inertia[1], h2);
+  free_rotor_flow<2>(w, u, l_body, inv_inertia[2], dt);
+  free_rotor_flow<1>(w, u, l_body, inv_inertia[1], h2);
+  free_rotor_flow<0>(w, u, l_body, inv_inertia[0], h2);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -206,7 +224,7 @@ struct QuatLanes {
 
 // small_angle_sincos per lane: the polynomials on every lane, then x and 1 where x² is below
 // the tiny bound, then libm where |x| > 2^-5 (or NaN), as the scalar function decides.
-[[gnu::always_inline]] inline void small_angle_sincos(const Lanes& x, Lanes& s, Lanes& c) {
+[[gnu::always_inline]] inline void sin_cos(const Lanes& x, Lanes& s, Lanes& c) {
   const Lanes x2 = x * x;
   s = small_angle_sin(x, x2);
   c = small_angle_cos(x2);
@@ -220,54 +238,10 @@ struct QuatLanes {
       tridem::small_angle_sincos(x.v[i], s.v[i], c.v[i]);
 }
 
-// free_rotor_flow on lanes; l_body is indexed by the axis.
-template <int K>
-[[gnu::always_inline]] inline void free_rotor_flow(QuatLanes& q, Lanes (&l_body)[3],
-                                                   const Lanes& inv_inertia_k, double h) {
-  constexpr int j = (K + 1) % 3, l = (K + 2) % 3;
-  Lanes sn, c;
-  small_angle_sincos(0.5 * h * l_body[K] * inv_inertia_k, sn, c);
-  const Lanes cos_t = 1.0 - 2.0 * sn * sn, sin_t = 2.0 * sn * c;
-
-  const Lanes lj = l_body[j], ll = l_body[l];
-  l_body[j] = cos_t * lj + sin_t * ll;
-  l_body[l] = cos_t * ll - sin_t * lj;
-
-  Lanes u[3] = {q.x, q.y, q.z};
-  const Lanes w = q.w;
-  const Lanes uk = u[K], uj = u[j], ul = u[l];
-  q.w = w * c - sn * uk;
-  u[K] = c * uk + sn * w;
-  u[j] = c * uj + sn * ul;
-  u[l] = c * ul - sn * uj;
-  q.x = u[0], q.y = u[1], q.z = u[2];
-}
-
 // renormalized per lane: norm2_minus_one's error-free sums on every lane, and a lane that is not
 // near unit (the scalar function's first branch) taken again by the scalar function.
-[[gnu::always_inline]] inline void two_square(const Lanes& a, Lanes& hi, Lanes& lo) {
-  constexpr double veltkamp = 134217729.0;
-  const Lanes c = veltkamp * a;
-  const Lanes ah = c - (c - a), al = a - ah;
-  hi = a * a;
-  lo = ((ah * ah - hi) + 2.0 * ah * al) + al * al;
-}
-[[gnu::always_inline]] inline void two_sum(const Lanes& a, const Lanes& b, Lanes& s, Lanes& e) {
-  s = a + b;
-  const Lanes bb = s - a;
-  e = (a - (s - bb)) + (b - bb);
-}
 [[gnu::always_inline]] inline QuatLanes renormalized(const QuatLanes& q) {
-  Lanes hw, lw, hx, lx, hy, ly, hz, lz;
-  two_square(q.w, hw, lw);
-  two_square(q.x, hx, lx);
-  two_square(q.y, hy, ly);
-  two_square(q.z, hz, lz);
-  Lanes s1, e1, s2, e2, s3, e3;
-  two_sum(hw, hx, s1, e1);
-  two_sum(s1, hy, s2, e2);
-  two_sum(s2, hz, s3, e3);
-  const Lanes d = (s3 - 1.0) + ((e1 + e2 + e3) + ((lw + lx) + (ly + lz)));
+  const Lanes d = norm2_minus_one(q.w, q.x, q.y, q.z);
   const Lanes g = -0.5 * d;
   QuatLanes r{q.w + q.w * g, q.x + q.x * g, q.y + q.y * g, q.z + q.z * g};
   for (int i = 0; i < kFreeBodyLanes; ++i)
@@ -278,50 +252,70 @@ template <int K>
   return r;
 }
 
-// The rotation of integrate_free for kFreeBodyLanes bodies that are not isotropic (their
-// translation is integrate_free's, body by body), and kinetic_energy after it into `kinetic`
-// unless that is null.
-void rotate_free_lanes(std::span<const FreeBody> b, double dt, double* kinetic) {
-  auto load = [&](auto&& get) { return lanewise([&](int i) { return get(b[i]); }); };
-  QuatLanes q{load([](const FreeBody& f) { return f.state->orientation.w; }),
-              load([](const FreeBody& f) { return f.state->orientation.x; }),
-              load([](const FreeBody& f) { return f.state->orientation.y; }),
-              load([](const FreeBody& f) { return f.state->orientation.z; })};
-  const Vec3Lanes omega{load([](const FreeBody& f) { return f.state->angular_velocity.x; }),
-                        load([](const FreeBody& f) { return f.state->angular_velocity.y; }),
-                        load([](const FreeBody& f) { return f.state->angular_velocity.z; })};
-  const Vec3Lanes torque{load([](const FreeBody& f) { return f.torque->x; }),
-                         load([](const FreeBody& f) { return f.torque->y; }),
-                         load([](const FreeBody& f) { return f.torque->z; })};
-  const Vec3Lanes inertia{load([](const FreeBody& f) { return f.inertia->inertia.x; }),
-                          load([](const FreeBody& f) { return f.inertia->inertia.y; }),
-                          load([](const FreeBody& f) { return f.inertia->inertia.z; })};
-  const Lanes inv_inertia[3] = {load([](const FreeBody& f) { return f.inertia->inv_inertia.x; }),
-                                load([](const FreeBody& f) { return f.inertia->inv_inertia.y; }),
-                                load([](const FreeBody& f) { return f.inertia->inv_inertia.z; })};
-  const QuatLanes q_inv{q.w, -q.x, -q.y, -q.z};
-  const Vec3Lanes l0 = cwise_mul(inertia, rotate(q_inv, omega)) + rotate(q_inv, torque) * dt;
-  Lanes l_body[3] = {l0.x, l0.y, l0.z};
-  const double h2 = 0.5 * dt;
-  free_rotor_flow<0>(q, l_body, inv_inertia[0], h2);
-  free_rotor_flow<1>(q, l_body, inv_inertia[1], h2);
-  free_rotor_flow<2>(q, l_body, inv_inertia[2], dt);
-  free_rotor_flow<1>(q, l_body, inv_inertia[1], h2);
-  free_rotor_flow<0>(q, l_body, inv_inertia[0], h2);
-  q = renormalized(q);
-  const Vec3Lanes w = rotate(q, cwise_div(Vec3Lanes{l_body[0], l_body[1], l_body[2]}, inertia));
+// The lanes of kFreeBodyLanes bodies' fields.
+template <class Get>
+[[gnu::always_inline]] inline Lanes load(std::span<const FreeBody> b, Get&& get) {
+  return lanewise([&](int i) { return get(b[i]); });
+}
+[[gnu::always_inline]] inline QuatLanes orientations(std::span<const FreeBody> b) {
+  return {load(b, [](const FreeBody& f) { return f.state->orientation.w; }),
+          load(b, [](const FreeBody& f) { return f.state->orientation.x; }),
+          load(b, [](const FreeBody& f) { return f.state->orientation.y; }),
+          load(b, [](const FreeBody& f) { return f.state->orientation.z; })};
+}
+[[gnu::always_inline]] inline Vec3Lanes angular_velocities(std::span<const FreeBody> b) {
+  return {load(b, [](const FreeBody& f) { return f.state->angular_velocity.x; }),
+          load(b, [](const FreeBody& f) { return f.state->angular_velocity.y; }),
+          load(b, [](const FreeBody& f) { return f.state->angular_velocity.z; })};
+}
+[[gnu::always_inline]] inline Vec3Lanes velocities(std::span<const FreeBody> b) {
+  return {load(b, [](const FreeBody& f) { return f.state->velocity.x; }),
+          load(b, [](const FreeBody& f) { return f.state->velocity.y; }),
+          load(b, [](const FreeBody& f) { return f.state->velocity.z; })};
+}
+[[gnu::always_inline]] inline Vec3Lanes torques(std::span<const FreeBody> b) {
+  return {load(b, [](const FreeBody& f) { return f.torque->x; }),
+          load(b, [](const FreeBody& f) { return f.torque->y; }),
+          load(b, [](const FreeBody& f) { return f.torque->z; })};
+}
+// The new orientations and angular velocities into the bodies' states.
+[[gnu::always_inline]] inline void store(std::span<const FreeBody> b, const QuatLanes& q,
+                                         const Vec3Lanes& w) {
   for (int i = 0; i < kFreeBodyLanes; ++i) {
     BodyState& s = *b[i].state;
     s.orientation = {q.w.v[i], q.x.v[i], q.y.v[i], q.z.v[i]};
     s.angular_velocity = {w.x.v[i], w.y.v[i], w.z.v[i]};
   }
+}
+
+// The rotation of integrate_free for kFreeBodyLanes bodies that are not isotropic (their
+// translation is integrate_free's, body by body), and kinetic_energy after it into `kinetic`
+// unless that is null.
+void rotate_free_lanes(std::span<const FreeBody> b, double dt, double* kinetic) {
+  QuatLanes q = orientations(b);
+  const Vec3Lanes omega = angular_velocities(b);
+  const Vec3Lanes torque = torques(b);
+  const Vec3Lanes inertia{load(b, [](const FreeBody& f) { return f.inertia->inertia.x; }),
+                          load(b, [](const FreeBody& f) { return f.inertia->inertia.y; }),
+                          load(b, [](const FreeBody& f) { return f.inertia->inertia.z; })};
+  const Lanes inv_inertia[3] = {
+      load(b, [](const FreeBody& f) { return f.inertia->inv_inertia.x; }),
+      load(b, [](const FreeBody& f) { return f.inertia->inv_inertia.y; }),
+      load(b, [](const FreeBody& f) { return f.inertia->inv_inertia.z; })};
+  const QuatLanes q_inv{q.w, -q.x, -q.y, -q.z};
+  const Vec3Lanes l0 = cwise_mul(inertia, rotate(q_inv, omega)) + rotate(q_inv, torque) * dt;
+  Lanes l_body[3] = {l0.x, l0.y, l0.z};
+  Lanes u[3] = {q.x, q.y, q.z};
+  free_flow(q.w, u, l_body, inv_inertia, dt);
+  q.x = u[0], q.y = u[1], q.z = u[2];
+  q = renormalized(q);
+  const Vec3Lanes w = rotate(q, cwise_div(Vec3Lanes{l_body[0], l_body[1], l_body[2]}, inertia));
+  store(b, q, w);
   if (kinetic == nullptr) return;
   // kinetic_energy's path for a body that is not isotropic: ½ m |v|² + ½ ω_b·(I ∘ ω_b) with
   // ω_b = Rᵀω, from the state just stored.
-  const Vec3Lanes v{load([](const FreeBody& f) { return f.state->velocity.x; }),
-                    load([](const FreeBody& f) { return f.state->velocity.y; }),
-                    load([](const FreeBody& f) { return f.state->velocity.z; })};
-  const Lanes mass = load([](const FreeBody& f) { return f.inertia->mass; });
+  const Vec3Lanes v = velocities(b);
+  const Lanes mass = load(b, [](const FreeBody& f) { return f.inertia->mass; });
   const Vec3Lanes w_body = rotate(QuatLanes{q.w, -q.x, -q.y, -q.z}, w);
   const Lanes e = 0.5 * mass * dot(v, v) + 0.5 * dot(w_body, cwise_mul(inertia, w_body));
   for (int i = 0; i < kFreeBodyLanes; ++i) kinetic[i] = e.v[i];
@@ -337,41 +331,27 @@ void rotate_free_lanes(std::span<const FreeBody> b, double dt, double* kinetic) 
 // The rotation of integrate_free for kFreeBodyLanes isotropic bodies (spheres), and
 // kinetic_energy after it into `kinetic` unless that is null.
 void rotate_isotropic_lanes(std::span<const FreeBody> b, double dt, double* kinetic) {
-  auto load = [&](auto&& get) { return lanewise([&](int i) { return get(b[i]); }); };
-  const QuatLanes q{load([](const FreeBody& f) { return f.state->orientation.w; }),
-                    load([](const FreeBody& f) { return f.state->orientation.x; }),
-                    load([](const FreeBody& f) { return f.state->orientation.y; }),
-                    load([](const FreeBody& f) { return f.state->orientation.z; })};
-  const Vec3Lanes omega{load([](const FreeBody& f) { return f.state->angular_velocity.x; }),
-                        load([](const FreeBody& f) { return f.state->angular_velocity.y; }),
-                        load([](const FreeBody& f) { return f.state->angular_velocity.z; })};
-  const Vec3Lanes torque{load([](const FreeBody& f) { return f.torque->x; }),
-                         load([](const FreeBody& f) { return f.torque->y; }),
-                         load([](const FreeBody& f) { return f.torque->z; })};
-  const Lanes inv_inertia = load([](const FreeBody& f) { return f.inertia->inv_inertia.x; });
+  const QuatLanes q = orientations(b);
+  const Vec3Lanes omega = angular_velocities(b);
+  const Vec3Lanes torque = torques(b);
+  const Lanes inv_inertia = load(b, [](const FreeBody& f) { return f.inertia->inv_inertia.x; });
   // ω ← ω + τ (h / I), then world_rotation(ω, h) ⊗ q: the rotation by |ω| h about ω/|ω|
   // (the identity where ω = 0).
   const Vec3Lanes w = omega + torque * (dt * inv_inertia);
   const Lanes n = lanewise([&](int i) { return std::sqrt(dot(w, w).v[i]); });
   Lanes sn, c;
-  small_angle_sincos(0.5 * n * dt, sn, c);
+  sin_cos(0.5 * n * dt, sn, c);
   const Lanes k = sn / n;
   QuatLanes turn{c, w.x * k, w.y * k, w.z * k};
   for (int i = 0; i < kFreeBodyLanes; ++i)
     if (n.v[i] == 0.0) turn.w.v[i] = 1.0, turn.x.v[i] = turn.y.v[i] = turn.z.v[i] = 0.0;
   const QuatLanes r = renormalized(turn * q);
-  for (int i = 0; i < kFreeBodyLanes; ++i) {
-    BodyState& s = *b[i].state;
-    s.angular_velocity = {w.x.v[i], w.y.v[i], w.z.v[i]};
-    s.orientation = {r.w.v[i], r.x.v[i], r.y.v[i], r.z.v[i]};
-  }
+  store(b, r, w);
   if (kinetic == nullptr) return;
   // kinetic_energy's isotropic path: ½ m |v|² + ½ I |ω|².
-  const Vec3Lanes v{load([](const FreeBody& f) { return f.state->velocity.x; }),
-                    load([](const FreeBody& f) { return f.state->velocity.y; }),
-                    load([](const FreeBody& f) { return f.state->velocity.z; })};
-  const Lanes mass = load([](const FreeBody& f) { return f.inertia->mass; });
-  const Lanes moment = load([](const FreeBody& f) { return f.inertia->inertia.x; });
+  const Vec3Lanes v = velocities(b);
+  const Lanes mass = load(b, [](const FreeBody& f) { return f.inertia->mass; });
+  const Lanes moment = load(b, [](const FreeBody& f) { return f.inertia->inertia.x; });
   const Lanes e = 0.5 * mass * dot(v, v) + 0.5 * moment * dot(w, w);
   for (int i = 0; i < kFreeBodyLanes; ++i) kinetic[i] = e.v[i];
 }
@@ -438,12 +418,11 @@ void rotate_free(BodyState& s, const BodyInertia& m, const Vec3& torque, double 
       cwise_mul(m.inertia, rotate(q_inv, s.angular_velocity)) + dt * rotate(q_inv, torque);
 
   // Free flow, symmetric splitting 1(h/2) 2(h/2) 3(h) 2(h/2) 1(h/2).
-  const double h2 = 0.5 * dt;
-  free_rotor_flow<0>(q, l_body, m.inv_inertia.x, h2);
-  free_rotor_flow<1>(q, l_body, m.inv_inertia.y, h2);
-  free_rotor_flow<2>(q, l_body, m.inv_inertia.z, dt);
-  free_rotor_flow<1>(q, l_body, m.inv_inertia.y, h2);
-  free_rotor_flow<0>(q, l_body, m.inv_inertia.x, h2);
+  double u[3] = {q.x, q.y, q.z}, l[3] = {l_body.x, l_body.y, l_body.z};
+  const double inv_inertia[3] = {m.inv_inertia.x, m.inv_inertia.y, m.inv_inertia.z};
+  free_flow(q.w, u, l, inv_inertia, dt);
+  q.x = u[0], q.y = u[1], q.z = u[2];
+  l_body = {l[0], l[1], l[2]};
 
   // Unit to round-off already; renormalising (without bias, see renormalized) keeps it there
   // over millions of steps.
