@@ -139,10 +139,10 @@ template <class T>
 }
 
 // ---------------------------------------------------------------------------------------------
-// integrate_free on kFreeBodyLanes bodies at once (integrate_free_batch). Each operation of
-// integrate_free's path for a body that is not isotropic is written once over the lanes, a loop
-// of kFreeBodyLanes that the compiler turns into packed instructions: per lane the same IEEE
-// operations on the same operands in the same order, so the same bits. The bodies' chains of
+// integrate_free's rotations on kFreeBodyLanes bodies at once (integrate_free_batch). Each of
+// their operations is written over the lanes, a loop of kFreeBodyLanes that the compiler turns
+// into packed instructions: per lane the same IEEE operations on the same operands in the same
+// order, so the same bits. The bodies' chains of
 // dependent operations (five sub-rotations in a row) also overlap, where one body at a time left
 // the core waiting on each result.
 
@@ -223,7 +223,8 @@ struct QuatLanes {
 }
 
 // small_angle_sincos per lane: the polynomials on every lane, then x and 1 where x² is below
-// the tiny bound, then libm where |x| > 2^-5 (or NaN), as the scalar function decides.
+// the tiny bound, then the scalar function (libm) where |x| > 2^-5 or x is NaN: what the scalar
+// function gives each lane.
 [[gnu::always_inline]] inline void sin_cos(const Lanes& x, Lanes& s, Lanes& c) {
   const Lanes x2 = x * x;
   s = small_angle_sin(x, x2);
@@ -341,7 +342,7 @@ void rotate_isotropic_lanes(std::span<const FreeBody> b, double dt, double* kine
   const Lanes n = lanewise([&](int i) { return std::sqrt(dot(w, w).v[i]); });
   Lanes sn, c;
   sin_cos(0.5 * n * dt, sn, c);
-  const Lanes k = sn / n;
+  const Lanes k = sn / n;  // 0/0 on a lane at rest, whose turn is replaced just below
   QuatLanes turn{c, w.x * k, w.y * k, w.z * k};
   for (int i = 0; i < kFreeBodyLanes; ++i)
     if (n.v[i] == 0.0) turn.w.v[i] = 1.0, turn.x.v[i] = turn.y.v[i] = turn.z.v[i] = 0.0;
