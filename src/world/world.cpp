@@ -290,6 +290,10 @@ struct World::Impl {
   std::unique_ptr<BroadPhase> broad;
   std::vector<Candidate> candidates;
   std::vector<Candidate> obstacle_candidates;  // scratch of broad_phase
+  // broad_phase's obstacle candidates found in threads: thread t's, obstacle after obstacle, and
+  // where each obstacle's run ends in it.
+  std::vector<std::vector<Candidate>> thread_obstacle_candidates;
+  std::vector<std::vector<std::size_t>> thread_obstacle_ends;
   // The candidates among particles, oriented and in order: they change only when the Verlet list
   // is rebuilt or a body is added or removed, so broad_phase() keeps them between steps. Valid
   // while the list's rebuild count and active_version are the ones recorded here.
@@ -969,14 +973,50 @@ void World::Impl::broad_phase() {
     particle_candidates_rebuild = broad->rebuild_count();
     particle_candidates_version = active_version;
   }
+  // Every particle against each obstacle's box, obstacle after obstacle, in ascending particle
+  // order. From 512 particles each thread tests its static share of them (the share whose
+  // centres it gathered above) into its own list, and the lists are joined obstacle by obstacle
+  // and thread by thread: the order of the serial loop.
   const double reach = box_margin;
-  for (BodyId o : obstacles) {
-    const Aabb ob = grown(body_box(o), reach);
-    for (std::size_t k = 0; k < particles.size(); ++k) {
-      if (active[particles[k]] &&
-          overlaps(ob, sphere_bounds(particle_centres[k], particle_radii[k])))
-        obstacle_candidates.push_back(oriented(particles[k], o));
+  auto obstacle_pairs = [&](std::size_t lo, std::size_t hi, std::vector<Candidate>& out,
+                            std::vector<std::size_t>* ends) {
+    for (BodyId o : obstacles) {
+      const Aabb ob = grown(body_box(o), reach);
+      for (std::size_t k = lo; k < hi; ++k) {
+        if (active[particles[k]] &&
+            overlaps(ob, sphere_bounds(particle_centres[k], particle_radii[k])))
+          out.push_back(oriented(particles[k], o));
+      }
+      if (ends) ends->push_back(out.size());
     }
+  };
+  if (particles.size() >= kParallelItems && nt > 1) {
+    thread_obstacle_candidates.resize(static_cast<std::size_t>(nt));
+    thread_obstacle_ends.resize(static_cast<std::size_t>(nt));
+    int threads = 1;
+#pragma omp parallel num_threads(nt)
+    {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const auto team = static_cast<std::size_t>(omp_get_num_threads());
+#pragma omp single nowait
+      threads = static_cast<int>(team);
+      const std::size_t n = particles.size(), q = n / team, extra = n % team;
+      const std::size_t lo = t * q + std::min(t, extra);
+      std::vector<Candidate>& out = thread_obstacle_candidates[t];
+      std::vector<std::size_t>& ends = thread_obstacle_ends[t];
+      out.clear();
+      ends.clear();
+      obstacle_pairs(lo, lo + q + (t < extra ? 1 : 0), out, &ends);
+    }
+    for (std::size_t oi = 0; oi < obstacles.size(); ++oi)
+      for (std::size_t t = 0; t < static_cast<std::size_t>(threads); ++t) {
+        const std::vector<Candidate>& from = thread_obstacle_candidates[t];
+        const std::size_t begin = oi == 0 ? 0 : thread_obstacle_ends[t][oi - 1];
+        obstacle_candidates.insert(obstacle_candidates.end(), from.begin() + begin,
+                                   from.begin() + thread_obstacle_ends[t][oi]);
+      }
+  } else {
+    obstacle_pairs(0, particles.size(), obstacle_candidates, nullptr);
   }
   // The obstacle pairs are sorted and merged into the particle pairs. A pair of bodies appears
   // once and its orientation is a function of the pair, so this is the order a sort of the

@@ -69,8 +69,11 @@ TEST(Determinism, SameBitsForOneAndTwoThreads) {
 // A scene well above the size at which the per-body loops (integration, world geometry, energy)
 // and the patch gather run in threads (512 bodies or patches): 2560 bodies, every 16th a
 // granulate, packed 0.1 mm apart with random velocities of 2 m/s, so thousands of contacts form
-// at once, and a domain wall through the outer layer, so bodies leave. One and two threads must
-// agree on the state, on the energy budget and on who left, bit for bit.
+// at once, and a domain wall through the outer layer, so bodies leave. Two fixed plates 0.15 mm
+// under and over the crowd make particle–obstacle candidates in both threads' shares of the
+// particles (the lower layers have the lower ids), which the broad phase joins obstacle by
+// obstacle. One and two threads must agree on the state, on the energy budget and on who left,
+// bit for bit.
 World crowded_scene(int threads) {
   WorldSettings s;
   s.threads = threads;
@@ -81,6 +84,11 @@ World crowded_scene(int threads) {
   auto granulate = w.add_mesh_shape(
       value(make_granulate({.radius = 0.0039, .triangles = 10, .seed = rng.next_u64()})), "g");
   EXPECT_TRUE(granulate.has_value());
+  for (const double z : {-0.0456, 0.0456}) {  // faces at z = ∓0.0406, the layers' ends ∓0.04045
+    TriangleMesh plate = value(make_box({0.14, 0.14, 0.01}, 1));
+    scale_and_translate(plate, 1.0, {0, 0, z});
+    test::add_obstacle(w, plate, "plate");
+  }
   int n = 0;
   for (int iz = 0; iz < 10; ++iz)
     for (int iy = 0; iy < 16; ++iy)
@@ -113,8 +121,14 @@ TEST(Determinism, CrowdedSceneSameBitsEnergyAndRemovals) {
     ASSERT_EQ(one.dissipated_energy(), two.dissipated_energy()) << "step " << i;
     if (i % 50 == 49) ASSERT_EQ(one.state_hash(), two.state_hash()) << "after step " << i + 1;
   }
-  EXPECT_GT(max_contacts, 2048u);  // the gather ran in threads
-  EXPECT_GT(removed, 0u);          // and bodies left the domain
+  EXPECT_GT(max_contacts, 2048u);     // the gather ran in threads
+  EXPECT_GT(removed, 0u);             // and bodies left the domain
+  std::size_t on_plates[2] = {0, 0};  // the plates touched bodies of both halves of the ids
+  for (const Contact& c : one.contacts())
+    for (const BodyId plate : {BodyId{0}, BodyId{1}})
+      if (c.a == plate || c.b == plate) ++on_plates[plate];
+  EXPECT_GT(on_plates[0], 0u);
+  EXPECT_GT(on_plates[1], 0u);
   EXPECT_EQ(one.state_hash(), two.state_hash());
 }
 
