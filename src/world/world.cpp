@@ -301,6 +301,8 @@ struct World::Impl {
   std::uint64_t particle_candidates_rebuild = 0, particle_candidates_version = 0;
   // Bumped whenever a body is added, removed or restored (the active flags change).
   std::uint64_t active_version = 1;
+  // The active_version at which broad_phase() made moving, particles and obstacles.
+  std::uint64_t body_lists_version = 0;
   // By body: 2 e + 2 when its triangle boxes were made in the step of broad phase number e, 2 e + 1
   // while a thread makes them (need_triangle_boxes; lazy_boxes bodies only).
   std::vector<std::uint64_t> box_step;
@@ -899,9 +901,15 @@ void World::Impl::start() {
 
 void World::Impl::broad_phase() {
   const int nt = thread_count();
-  moving.clear();
-  for (std::size_t i = 0; i < states.size(); ++i)
-    if (active[i] && motions[i] != Motion::fixed) moving.push_back(static_cast<BodyId>(i));
+  // The lists of moving bodies, particles and obstacles depend only on the bodies' motions and
+  // active flags, which change only with active_version (a body added, removed or restored):
+  // they are made again only then, not in two serial passes over every body each step.
+  const bool lists_stale = body_lists_version != active_version;
+  if (lists_stale) {
+    moving.clear();
+    for (std::size_t i = 0; i < states.size(); ++i)
+      if (active[i] && motions[i] != Motion::fixed) moving.push_back(static_cast<BodyId>(i));
+  }
   const auto nm = static_cast<std::int64_t>(moving.size());
   // World geometry of moving meshes, each on the thread that integrates the body (whether the
   // last step's pair stages ran in threads: this step's are decided after the broad phase).
@@ -922,13 +930,16 @@ void World::Impl::broad_phase() {
   // the 10.8k hopper spills (a rebuild every 3 steps, 1.6 ms per step); its pairs are skipped
   // below. The list keeps holding every pair of the others within range: it only depends on
   // their displacements since the rebuild.
-  particles.clear();
-  obstacles.clear();
-  for (std::size_t i = 0; i < states.size(); ++i) {
-    if (motions[i] == Motion::free)
-      particles.push_back(static_cast<BodyId>(i));
-    else if (active[i])
-      obstacles.push_back(static_cast<BodyId>(i));
+  if (lists_stale) {
+    particles.clear();
+    obstacles.clear();
+    for (std::size_t i = 0; i < states.size(); ++i) {
+      if (motions[i] == Motion::free)
+        particles.push_back(static_cast<BodyId>(i));
+      else if (active[i])
+        obstacles.push_back(static_cast<BodyId>(i));
+    }
+    body_lists_version = active_version;
   }
   particle_centres.resize(particles.size());
   particle_radii.resize(particles.size());

@@ -152,12 +152,13 @@ TEST(World, ARemovalNeitherRebuildsTheNeighbourListNorKeepsTheRemovedBodysPairs)
   const BodyId stay = add_sphere(w, 0.002, {0.9953, 0, 0});
   const BodyId leave = add_sphere(w, 0.002, {0.9998, 0, 0}, {0.1, 0, 0});
   int removed_at = -1;
+  BodyState at_removal;
   for (int i = 0; i < 40; ++i) {
     ASSERT_TRUE(w.step().ok());
     const StepStats& st = w.stats();
     if (i > 0) EXPECT_FALSE(st.neighbour_list_rebuilt) << "step " << i;
     for (BodyId r : st.removed)
-      if (r == leave) removed_at = i;
+      if (r == leave) removed_at = i, at_removal = w.state(leave);
     if (removed_at < 0) {
       EXPECT_EQ(st.candidate_pairs, 1u) << "step " << i;
       EXPECT_EQ(w.contacts().size(), 1u) << "step " << i;
@@ -169,6 +170,36 @@ TEST(World, ARemovalNeitherRebuildsTheNeighbourListNorKeepsTheRemovedBodysPairs)
   EXPECT_GT(removed_at, 10);
   EXPECT_FALSE(w.active(leave));
   EXPECT_TRUE(w.active(stay));
+  // A removed body is no longer moved: its state is the one it left with.
+  EXPECT_EQ(w.state(leave).position, at_removal.position);
+  EXPECT_EQ(w.state(leave).orientation, at_removal.orientation);
+}
+
+TEST(World, ARestoreBringsARemovedBodyBackIntoTheStep) {
+  // The step keeps its lists of moving bodies, particles and obstacles until the active flags
+  // change (a removal, a restore; bodies are added only before the first step). A state saved
+  // before a body left, restored after it left, must put it back into every list: the steps
+  // after the restore give the same state as the first run's.
+  WorldSettings s;
+  s.gravity = {0, 0, -1};
+  s.dt = 1e-4;
+  s.domain = {{-1, -1, -1}, {1, 1, 1}};
+  World w = test::make_world(s, test::material(1e-6));
+  add_sphere(w, 0.002, {0.9953, 0, 0});
+  const BodyId leave = add_sphere(w, 0.002, {0.9998, 0, 0}, {0.1, 0, 0});
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(w.step().ok());
+  std::vector<unsigned char> saved;
+  w.save_state(saved);
+  for (int i = 0; i < 40; ++i) ASSERT_TRUE(w.step().ok());
+  const std::uint64_t first_run = w.state_hash();
+  const BodyState first_leave = w.state(leave);
+  ASSERT_FALSE(w.active(leave));  // it left during the 40 steps
+  ASSERT_TRUE(w.restore_state(saved.data(), saved.size()).has_value());
+  ASSERT_TRUE(w.active(leave));
+  for (int i = 0; i < 40; ++i) ASSERT_TRUE(w.step().ok());
+  EXPECT_FALSE(w.active(leave));
+  EXPECT_EQ(w.state(leave).position, first_leave.position);
+  EXPECT_EQ(w.state_hash(), first_run);
 }
 
 TEST(World, StepReportsNonFiniteStatesNamingTheBody) {
