@@ -16,11 +16,26 @@
 // result to the pair's own place.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 
 namespace tridem {
+
+// Thread t's share [begin, end) of items [0, n) among `team` threads as libgomp's
+// schedule(static) without a chunk splits them: contiguous shares in thread order, the first
+// n mod team of them one item longer. For a loop written with omp parallel that must give each
+// thread the items a schedule(static) loop over the same n gave it (only locality depends on it).
+struct StaticShare {
+  std::size_t begin, end;
+};
+inline StaticShare static_share(std::size_t n, std::size_t t, std::size_t team) {
+  const std::size_t q = n / team, extra = n % team;
+  const std::size_t begin = t * q + std::min(t, extra);
+  return {begin, begin + q + (t < extra ? 1 : 0)};
+}
 
 class WorkShares {
  public:

@@ -1011,13 +1011,12 @@ void World::Impl::broad_phase() {
       const auto team = static_cast<std::size_t>(omp_get_num_threads());
 #pragma omp single nowait
       threads = static_cast<int>(team);
-      const std::size_t n = particles.size(), q = n / team, extra = n % team;
-      const std::size_t lo = t * q + std::min(t, extra);
+      const StaticShare share = static_share(particles.size(), t, team);
       std::vector<Candidate>& out = thread_obstacle_candidates[t];
       std::vector<std::size_t>& ends = thread_obstacle_ends[t];
       out.clear();
       ends.clear();
-      obstacle_pairs(lo, lo + q + (t < extra ? 1 : 0), out, &ends);
+      obstacle_pairs(share.begin, share.end, out, &ends);
     }
     for (std::size_t oi = 0; oi < obstacles.size(); ++oi)
       for (std::size_t t = 0; t < static_cast<std::size_t>(threads); ++t) {
@@ -1876,9 +1875,8 @@ StepStatus World::Impl::integrate() {
   body_energy.resize(states.size());
   const Aabb& d = settings.domain;
   // The bodies that broad_phase() listed as moving (none has been removed since), in the same
-  // shares of the threads as their world meshes: OpenMP's schedule(static) of broad_phase's loop
-  // over them, which gives thread t of T the t-th of T contiguous shares, the first n mod T one
-  // longer (libgomp's split; another split would only cost locality).
+  // shares of the threads as their world meshes: those of broad_phase's schedule(static) loop
+  // over them (static_share, work_shares.hpp).
   // The free bodies of a share go to integrate_free_batch kBatch at a time (the same bits as one
   // by one), and are checked after it: a non-finite state, or outside the domain (removed below).
   const std::size_t nm = moving.size();
@@ -1919,11 +1917,9 @@ StepStatus World::Impl::integrate() {
   if (thread_moving() && nt > 1) {
 #pragma omp parallel num_threads(nt)
     {
-      const auto t = static_cast<std::size_t>(omp_get_thread_num());
-      const auto threads = static_cast<std::size_t>(omp_get_num_threads());
-      const std::size_t q = nm / threads, extra = nm % threads;
-      const std::size_t lo = t * q + std::min(t, extra);
-      integrate_share(lo, lo + q + (t < extra ? 1 : 0));
+      const StaticShare share = static_share(nm, static_cast<std::size_t>(omp_get_thread_num()),
+                                             static_cast<std::size_t>(omp_get_num_threads()));
+      integrate_share(share.begin, share.end);
     }
   } else {
     integrate_share(0, nm);
