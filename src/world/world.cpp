@@ -561,6 +561,10 @@ struct World::Impl {
   }
   StepStatus integrate();
 
+  // The patch of candidate k, two spheres, appended to ts.out: returns 1, or 0 when apart.
+  std::uint32_t sphere_pair(std::uint32_t k, const Candidate& c, ThreadScratch& ts);
+  // The patches of candidate k (not two spheres) appended to ts.out, or its mesh pair left
+  // pending for finish_mesh_pairs.
   void narrow_pair(std::uint32_t k, ThreadScratch& ts);
   void finish_mesh_pairs(ThreadScratch& ts);
   void append_patches(ThreadScratch& ts, std::uint32_t k, std::int32_t first_previous);
@@ -1201,6 +1205,27 @@ void World::Impl::keep_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cach
   pair_cached[k] = 1;
 }
 
+std::uint32_t World::Impl::sphere_pair(std::uint32_t k, const Candidate& c, ThreadScratch& ts) {
+  plane_normals[k] = Vec3{};
+  const Vec3& pa = states[c.a].position;
+  const Vec3& pb = states[c.b].position;
+  const double eps = settings.contact_range;
+  // Most pairs are apart, and are dropped before anything else is read or written.
+  if (spheres_beyond_reach(pa, radii[c.a], pb, radii[c.b], eps)) return 0;
+  // Written in place (taken back when apart): a local patch copied in was read back in 8-byte
+  // words just after its 4-byte fields were stored, a store-forwarding stall per contact.
+  PatchOut& po = ts.out.emplace_back();
+  po.pair = k;
+  if (!sphere_sphere(pa, radii[c.a], pb, radii[c.b], eps, po.patch)) {
+    ts.out.pop_back();
+    return 0;
+  }
+  // It continues the pair's last patch if it had one (whose geometry is not needed).
+  const auto [lo, hi] = previous_range[k];
+  po.patch.previous = lo == hi ? -1 : static_cast<std::int32_t>(lo);
+  return 1;
+}
+
 void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   const Candidate c = candidates[k];
   const double eps = settings.contact_range;
@@ -1228,20 +1253,6 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   const BodyState& sa = states[c.a];
   const BodyState& sb = states[c.b];
   const auto first_previous = static_cast<std::int32_t>(lo - previous_contacts.begin());
-  if (kinds[c.a] == BodyKind::sphere && kinds[c.b] == BodyKind::sphere) {
-    // Two spheres: one patch at most, which continues the pair's last one if it had one (the
-    // last patch's geometry is not needed).
-    // Written in place (taken back when apart): a local patch copied in was read back in 8-byte
-    // words just after its 4-byte fields were stored, a store-forwarding stall per contact.
-    PatchOut& po = ts.out.emplace_back();
-    po.pair = k;
-    if (!sphere_sphere(sa.position, radii[c.a], sb.position, radii[c.b], eps, po.patch)) {
-      ts.out.pop_back();
-      return;
-    }
-    po.patch.previous = lo == hi ? -1 : first_previous;
-    return;
-  }
   ts.previous.clear();
   for (auto it = lo; it != hi; ++it) {
     // The memory moves with b: its normal and point are kept in b's frame. (The pair's
@@ -1625,6 +1636,13 @@ void World::Impl::narrow_phase() {
     std::uint32_t begin = 0, end = 0;
     while (pair_shares.next(t, begin, end)) {
       for (std::uint32_t k = begin; k < end; ++k) {
+        const Candidate& c = candidates[k];
+        // Two spheres (most pairs of a sphere flow): one patch at most, without the set-up that
+        // mesh pairs need.
+        if (kinds[c.a] == BodyKind::sphere && kinds[c.b] == BodyKind::sphere) {
+          patch_offsets[static_cast<std::size_t>(k) + 1] = sphere_pair(k, c, ts);
+          continue;
+        }
         const std::size_t before = ts.out.size();
         narrow_pair(k, ts);
         patch_offsets[static_cast<std::size_t>(k) + 1] =
@@ -1680,9 +1698,13 @@ void World::Impl::narrow_phase() {
         ct.force_penetration = settings.contact_range - po.patch.force_distance;
         ct.pressure = po.patch.pressure;
         ct.reference_area = ct.area;
-        const Quat to_b = conjugate(states[c.b].orientation);
-        ct.local_normal = rotate(to_b, ct.normal);
-        ct.local_point = rotate(to_b, ct.point - states[c.b].position);
+        // The memory in b's frame, which the next step's narrow_pair reads; a sphere pair's
+        // patch reads none of it (sphere_pair), so its stays zero.
+        if (kinds[c.a] != BodyKind::sphere || kinds[c.b] != BodyKind::sphere) {
+          const Quat to_b = conjugate(states[c.b].orientation);
+          ct.local_normal = rotate(to_b, ct.normal);
+          ct.local_point = rotate(to_b, ct.point - states[c.b].position);
+        }
         patch_previous[slot] = po.patch.previous;
         contact_keys[slot] = plane_keys[po.pair];
       }

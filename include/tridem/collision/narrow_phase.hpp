@@ -277,19 +277,26 @@ struct NarrowPhaseScratch {
 // negates the normal and keeps the point and distance, bit for bit; mirroring both inputs in a
 // coordinate plane mirrors the output bit for bit. Coincident centres: normal +z (degenerate).
 // Inline: the world calls it for every sphere pair of its Verlet list.
+// Most Verlet-list pairs are apart: the squared distance rejects them before the square root.
+// Beyond a reach 1e-12 larger than R_A + R_B + range, the square (within 3 eps of |Δ|²), the
+// root (within eps) and the sums (within eps of R_A + R_B) put d at or above the range by a
+// margin a billion times their round-off, so only pairs sphere_sphere's own test would reject
+// are rejected here (a NaN fails this comparison and goes on to it). Symmetric in A and B, and in
+// x -> −x. True: sphere_sphere returns false; false: it decides.
+inline bool spheres_beyond_reach(const Vec3& centre_a, double radius_a, const Vec3& centre_b,
+                                 double radius_b, double range) {
+  const Vec3 delta = centre_a - centre_b;
+  const double reach = (radius_a + radius_b + range) * (1.0 + 1e-12);
+  return dot(delta, delta) > reach * reach;
+}
+
 inline bool sphere_sphere(const Vec3& centre_a, double radius_a, const Vec3& centre_b,
                           double radius_b, double range, PatchGeometry& out) {
   // Every operation is componentwise or symmetric in A and B, so the results are exactly
   // antisymmetric under the swap (a − b = −(b − a) in IEEE arithmetic; R_A + R_B = R_B + R_A;
   // (−n)·(−s) = n·s) and exactly equivariant under x -> −x (rounding is sign-symmetric).
+  if (spheres_beyond_reach(centre_a, radius_a, centre_b, radius_b, range)) return false;
   const Vec3 delta = centre_a - centre_b;
-  // Most Verlet-list pairs are apart: the squared distance rejects them before the square root.
-  // Beyond a reach 1e-12 larger than R_A + R_B + range, the square (within 3 eps of |Δ|²), the
-  // root (within eps) and the sums (within eps of R_A + R_B) put d at or above the range by a
-  // margin a billion times their round-off, so only pairs the test below rejects are rejected
-  // here (a NaN fails this comparison and goes on to it). Symmetric in A and B, and in x -> −x.
-  const double reach = (radius_a + radius_b + range) * (1.0 + 1e-12);
-  if (dot(delta, delta) > reach * reach) return false;
   const double length = norm(delta);
   const double d = length - (radius_a + radius_b);
   if (!(d < range)) return false;
