@@ -130,6 +130,51 @@ class FixedSum {
   bool non_finite_ = false;  // a non-finite term, or a sum beyond the range: value() is NaN
 };
 
+// The value of a sum of at most max_terms terms, each 0 or on the fixed-point grid and below
+// max_term in magnitude (2^-28 <= |x| < 2^14 N or N m: any contact's force or torque in a granular
+// flow), in doubles without the integers: the same bits as FixedSum. Each term is added by
+// Knuth's TwoSum, hi + x = s + e exactly, and e is kept in lo. The terms are multiples of 2^-80,
+// so are every partial sum s (the exact hi + x is one, below 2^20 in magnitude: rounded to 53
+// bits it keeps a last place of at least 2^-80, or needs no rounding below 2^-27) and every e.
+// |hi| < 32 · 2^14 (1 + 2^-47) < 2^20, so |e| <= ulp(hi)/2 <= 2^-34 and every partial sum of the
+// e's is a multiple of 2^-80 below 32 · 2^-34 = 2^-29 in magnitude: 51 bits, exact. So hi + lo
+// is the exact sum S, and fl(hi + lo) is S rounded to nearest even, which is what FixedSum's
+// to_double gives for the same integer (an exact 0 is +0 both ways). A term outside that set
+// (tiny, large, non-finite) or a 33rd term clears exact(): the caller sums in fixed point.
+class ShortSum {
+ public:
+  static constexpr int max_terms = 32;
+  static constexpr double max_term = 0x1.0p14;
+
+  void add(double x) {
+    const double a = std::fabs(x);
+    exact_ &= (a < max_term) & ((a >= 0x1.0p-28) | (a == 0.0)) & (++terms_ <= max_terms);
+    const double s = hi_ + x;  // TwoSum (Knuth): s + e = hi + x exactly
+    const double b = s - hi_;
+    const double e = (hi_ - (s - b)) + (x - b);
+    hi_ = s;
+    lo_ += e;
+  }
+  bool exact() const { return exact_; }
+  double value() const { return hi_ + lo_; }  // the sum when exact()
+
+ private:
+  double hi_ = 0.0, lo_ = 0.0;
+  int terms_ = 0;
+  bool exact_ = true;
+};
+
+struct ShortVec3 {
+  ShortSum x, y, z;
+  void add(const Vec3& v) {
+    x.add(v.x);
+    y.add(v.y);
+    z.add(v.z);
+  }
+  bool exact() const { return x.exact() && y.exact() && z.exact(); }
+  Vec3 value() const { return {x.value(), y.value(), z.value()}; }
+};
+
 struct FixedVec3 {
   FixedSum x, y, z;
   void add(const Vec3& v) {

@@ -1853,7 +1853,9 @@ void World::Impl::gather(std::size_t i, Vec3& force, Vec3& torque) const {
   };
   // A body with one or two contacts (a third of the peers' spheres) sums one or two terms:
   // FixedSum::single and FixedSum::pair give the same bits mostly without the integers, and a
-  // body with none gets the empty sums' +0.
+  // body with none gets the empty sums' +0. Up to ShortSum::max_terms terms, the sums of
+  // ShortSum, exact in doubles for terms of every contact of a granular flow, give the same bits
+  // too; the fixed point sums the others (and every component of a sum that ShortSum cannot).
   const std::uint32_t begin = i + 1 < gather_offsets.size() ? gather_offsets[i] : 0;
   const std::uint32_t end = i + 1 < gather_offsets.size() ? gather_offsets[i + 1] : 0;
   switch (end - begin) {
@@ -1870,6 +1872,18 @@ void World::Impl::gather(std::size_t i, Vec3& force, Vec3& torque) const {
       return;
     default:
       break;
+  }
+  if (end - begin <= ShortSum::max_terms) {
+    ShortVec3 f, t;
+    for (std::uint32_t e = begin; e < end; ++e) {
+      f.add(force_of(e));
+      t.add(torque_of(e));
+    }
+    if (f.exact() && t.exact()) {
+      force = f.value();
+      torque = t.value();
+      return;
+    }
   }
   FixedVec3 f, t;
   for (std::uint32_t e = begin; e < end; ++e) {

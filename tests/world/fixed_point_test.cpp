@@ -1,5 +1,6 @@
 // The world's fixed-point force sums (src/world/fixed_point.hpp, white box): the fast conversion
-// gives exactly the integer of the plain one, and sums are exact and order-independent.
+// gives exactly the integer of the plain one, sums are exact and order-independent, and the
+// shortcuts (one term, two, a short sum in doubles) give their bits.
 #include "../../src/world/fixed_point.hpp"
 
 #include <gtest/gtest.h>
@@ -166,6 +167,85 @@ TEST(FixedPoint, PairOfTermsIsTheSumOfThoseTerms) {
   EXPECT_EQ(wrong, 0) << "of " << pairs.size();
   EXPECT_GT(shortcut, 200000);
   EXPECT_GT(ties, 20000);
+}
+
+TEST(FixedPoint, ShortSumsInDoublesAreTheFixedPointSums) {
+  // ShortSum, the gather's sum of a body with 3 to 32 contacts, against FixedSum: whenever it
+  // says exact() its value has the same bits, over sums of 1 to 40 terms (and some of 1000) of
+  // terms drawn from every binade from below the 2^-80 grid to beyond ShortSum's bound, of terms
+  // inside its bound only (where it must be exact), of the worst case for its analysis (many
+  // terms just below 2^14 with the grid's smallest bits among them, so that the rounding errors
+  // kept in lo fill the most bits), of near and exact cancellations, of sums that are ties
+  // between two doubles (so the rounding to even decides), and of zeros, infinities and NaN.
+  Random rng(29);
+  auto binade = [&](double lo, double hi) {
+    const double x = std::ldexp(rng.uniform(1.0, 2.0), static_cast<int>(rng.uniform(lo, hi)));
+    return rng.uniform() < 0.5 ? -x : x;
+  };
+  std::vector<std::vector<double>> sums;
+  for (int k = 0; k < 40000; ++k) {
+    const auto n = static_cast<std::size_t>(rng.uniform(1.0, 40.99));
+    std::vector<double> any, inside, worst;
+    for (std::size_t i = 0; i < n; ++i) {
+      any.push_back(binade(-90.0, 20.99));
+      inside.push_back(binade(-28.0, 13.99));
+      worst.push_back(
+          i % 2 == 0 ? std::copysign(0x1.fffffffffffffp13 - rng.uniform(0.0, 1.0), binade(0.0, 1.0))
+                     : binade(-28.0, -27.01));
+    }
+    sums.push_back(any);
+    sums.push_back(inside);
+    sums.push_back(worst);
+    std::vector<double> cancel = inside;  // its negation appended, one term slightly off
+    for (const double x : inside) cancel.push_back(-x);
+    cancel.back() *= 1.0 + 0x1.0p-30;
+    sums.push_back(cancel);
+    // a plus half (or 1.5) a last place of a: a tie. Half a last place is below the terms'
+    // 2^-28, so it comes as (c + h) − c with c = 2^-20, both on the grid for |a| >= 2^-18.
+    const double a = inside.front();
+    const double ulp = std::nextafter(std::fabs(a), kInf) - std::fabs(a);
+    if (std::fabs(a) >= 0x1.0p-18) {
+      constexpr double c = 0x1.0p-20;
+      sums.push_back({a, c + 0.5 * ulp, -c});
+      sums.push_back({-c, a, c + 1.5 * ulp});
+    }
+  }
+  for (int k = 0; k < 200; ++k) {
+    std::vector<double> many;
+    for (int i = 0; i < 1000; ++i) many.push_back(i % 2 ? binade(12.0, 13.99) : 0x1.0p-28);
+    sums.push_back(many);
+  }
+  for (const double odd : {0.0, -0.0, kInf, -kInf, std::nan(""), 0x1.0p-29, 0x1.0p14, 1e20})
+    sums.push_back({1.5, odd, -0.75}), sums.push_back({odd, -0.0, 3.0, odd});
+  sums.push_back({-0.0, -0.0, -0.0});
+  int wrong = 0, exact = 0, inside_inexact = 0;
+  for (std::size_t k = 0; k < sums.size(); ++k) {
+    ShortSum fast;
+    FixedSum fixed;
+    for (const double x : sums[k]) fast.add(x), fixed.add(x);
+    const double reference = fixed.value();
+    if (fast.exact()) {
+      ++exact;
+      wrong +=
+          std::bit_cast<std::uint64_t>(fast.value()) != std::bit_cast<std::uint64_t>(reference);
+    }
+    // The terms of a granular flow's contacts: every sum of 32 or fewer must take the shortcut.
+    const bool inside = std::all_of(sums[k].begin(), sums[k].end(), [](double x) {
+      return x == 0.0 || (std::fabs(x) >= 0x1.0p-28 && std::fabs(x) < 0x1.0p14);
+    });
+    inside_inexact += inside && sums[k].size() <= 32 && !fast.exact();
+  }
+  EXPECT_EQ(wrong, 0) << "of " << exact << " exact sums";
+  EXPECT_EQ(inside_inexact, 0);
+  EXPECT_GT(exact, 100000);
+  // Its bounds: a 33rd term, a term of 2^14 or of 2^-29, and non-finite terms all fall back.
+  ShortSum terms33, large, tiny, infinite, nan;
+  for (int i = 0; i < 33; ++i) terms33.add(1.0);
+  large.add(0x1.0p14);
+  tiny.add(0x1.0p-29);
+  infinite.add(kInf);
+  nan.add(std::nan(""));
+  for (const ShortSum& s : {terms33, large, tiny, infinite, nan}) EXPECT_FALSE(s.exact());
 }
 
 TEST(FixedPoint, SumsAreExactAndOrderIndependent) {
