@@ -226,7 +226,7 @@ constexpr std::size_t kPairsByTreeQuery = 32;
 constexpr std::size_t kFacePlaneVertices = 256;
 
 // Up to this many triangles in the queried mesh, the mesh–mesh candidate search tests boxes
-// directly instead of querying the tree (the same pairs: see narrow_pair).
+// directly instead of querying the tree (the same pairs: see mesh_mesh_pair).
 constexpr std::size_t kBruteForceTriangles = 64;
 
 // The slack of the mesh-pair cache, as a fraction of the box margin (the contact range): a pair
@@ -563,9 +563,15 @@ struct World::Impl {
 
   // The patch of candidate k, two spheres, appended to ts.out: returns 1, or 0 when apart.
   std::uint32_t sphere_pair(std::uint32_t k, const Candidate& c, ThreadScratch& ts);
-  // The patches of candidate k (not two spheres) appended to ts.out, or its mesh pair left
-  // pending for finish_mesh_pairs.
-  void narrow_pair(std::uint32_t k, ThreadScratch& ts);
+  // The patches of candidate k, a sphere (a) and a mesh, appended to ts.out: returns their count.
+  std::uint32_t sphere_mesh_pair(std::uint32_t k, const Candidate& c, ThreadScratch& ts);
+  // Candidate k, two meshes: its triangle pairs left pending for finish_mesh_pairs (none when
+  // it has no patch).
+  void mesh_mesh_pair(std::uint32_t k, ThreadScratch& ts);
+  // The last step's patches of candidate k, carried to the world frame into ts.previous: returns
+  // the index of the first in previous_contacts.
+  std::int32_t previous_patches(std::uint32_t k, const Candidate& c, ThreadScratch& ts) const;
+  NarrowPhaseParams pair_params(const Candidate& c) const;
   void finish_mesh_pairs(ThreadScratch& ts);
   void append_patches(ThreadScratch& ts, std::uint32_t k, std::int32_t first_previous);
   Slabs separating_slabs(std::uint32_t k, double slack, ThreadScratch& ts);
@@ -1226,7 +1232,84 @@ std::uint32_t World::Impl::sphere_pair(std::uint32_t k, const Candidate& c, Thre
   return 1;
 }
 
-void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
+std::int32_t World::Impl::previous_patches(std::uint32_t k, const Candidate& c,
+                                           ThreadScratch& ts) const {
+  // Found for every candidate at once in narrow_phase.
+  const auto lo = previous_contacts.begin() + previous_range[k].first;
+  const auto hi = previous_contacts.begin() + previous_range[k].second;
+  const BodyState& sb = states[c.b];
+  ts.previous.clear();
+  for (auto it = lo; it != hi; ++it) {
+    // The memory moves with b: its normal and point are kept in b's frame. (The pair's
+    // orientation is canonical and the same every step, so normals need no flip.)
+    ts.previous.push_back({rotate(sb.orientation, it->local_normal),
+                           rotate(sb.orientation, it->local_point) + sb.position,
+                           settings.contact_range - it->penetration});
+  }
+  return static_cast<std::int32_t>(lo - previous_contacts.begin());
+}
+
+NarrowPhaseParams World::Impl::pair_params(const Candidate& c) const {
+  // The narrow phase's memory rules work at the scale of the smaller body.
+  NarrowPhaseParams params;
+  params.range = settings.contact_range;
+  params.length_scale = std::min(motions[c.a] == Motion::free ? radii[c.a] : inf,
+                                 motions[c.b] == Motion::free ? radii[c.b] : inf);
+  if (!std::isfinite(params.length_scale)) params.length_scale = 0.0;
+  const auto convex = [&](BodyId id) {
+    return kinds[id] == BodyKind::sphere || shapes[body_shape[id]].convex;
+  };
+  params.convex_pair =
+      motions[c.a] == Motion::free && motions[c.b] == Motion::free && convex(c.a) && convex(c.b);
+  return params;
+}
+
+std::uint32_t World::Impl::sphere_mesh_pair(std::uint32_t k, const Candidate& c,
+                                            ThreadScratch& ts) {
+  plane_normals[k] = Vec3{};
+  const Vec3& centre = states[c.a].position;
+  const double radius = radii[c.a];
+  // The triangles of mesh b near the sphere: b's tree queried in b's body frame.
+  const Aabb box = grown(sphere_bounds(centre, radius), box_margin);
+  need_triangle_boxes(c.b, ts);
+  const MeshWorld& mw = mesh_world[c.b];
+  const BodyFrame frame = to_body_frame(c.b);
+  const Mat3& rt = frame.rotation;
+  ts.triangles.clear();
+  std::size_t kept = 0;
+  if (motions[c.b] == Motion::fixed && settings.triangle_cache) {
+    // A fixed mesh: the tree hits of a box grown by the slack, kept while the sphere stays
+    // within half of it. The current query box lies inside that box (with room to spare for
+    // round-off), so the hits whose boxes overlap the current query are the tree's own hits.
+    const std::span<const std::uint32_t> hits =
+        cached_triangles(k, centre, radius, rt, frame.shift, c.b, ts);
+    if (!hits.empty()) {
+      const Aabb local = transformed(box, rt, frame.shift);
+      const std::vector<Aabb>& lb = body_local_boxes(c.b);
+      for (std::uint32_t t : hits)
+        if (overlaps(lb[t], local) && overlaps(mw.triangle_boxes[t], box))
+          ts.triangles.push_back(t);
+    }
+    kept = ts.triangles.size();
+  } else {
+    body_bvh(c.b).query(transformed(box, rt, frame.shift), ts.triangles);
+    // Keep those whose world box really overlaps (the local box is conservative).
+    for (std::uint32_t t : ts.triangles)
+      if (overlaps(mw.triangle_boxes[t], box)) ts.triangles[kept++] = t;
+  }
+  ts.culled += mw.triangle_boxes.size() - kept;  // all of b's triangles but these
+  ts.triangles.resize(kept);
+  ts.tested += kept;
+  if (kept == 0) return 0;  // no element, so no patch (4 in 10 of the peers' sphere–mesh pairs)
+  const std::int32_t first_previous = previous_patches(k, c, ts);
+  ts.pair_out.clear();
+  sphere_mesh(centre, radius, view(c.b), ts.triangles, pair_params(c), ts.previous, ts.narrow,
+              ts.pair_out);
+  append_patches(ts, k, first_previous);
+  return static_cast<std::uint32_t>(ts.pair_out.size());
+}
+
+void World::Impl::mesh_mesh_pair(std::uint32_t k, ThreadScratch& ts) {
   const Candidate c = candidates[k];
   const double eps = settings.contact_range;
   plane_normals[k] = Vec3{};  // none unless separating_slabs finds one
@@ -1236,10 +1319,10 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
   // misses the tree body's box there is no candidate and no patch: most Verlet-list pairs, so
   // this test comes before anything else is read. It needs no triangle box: those are read only
   // after need_triangle_boxes.
-  const bool meshes = kinds[c.a] == BodyKind::mesh && kinds[c.b] == BodyKind::mesh;
+  assert(kinds[c.a] == BodyKind::mesh && kinds[c.b] == BodyKind::mesh);
   const bool scan_a =
-      meshes && mesh_world[c.a].triangle_boxes.size() <= mesh_world[c.b].triangle_boxes.size();
-  if (meshes) {
+      mesh_world[c.a].triangle_boxes.size() <= mesh_world[c.b].triangle_boxes.size();
+  {
     const MeshWorld& ws = mesh_world[scan_a ? c.a : c.b];
     const MeshWorld& wt = mesh_world[scan_a ? c.b : c.a];
     if (!overlaps(grown(ws.box, box_margin), wt.box)) {
@@ -1247,285 +1330,224 @@ void World::Impl::narrow_pair(std::uint32_t k, ThreadScratch& ts) {
       return;
     }
   }
-  // Previous patches of this pair (found for every candidate at once in narrow_phase).
-  const auto lo = previous_contacts.begin() + previous_range[k].first;
-  const auto hi = previous_contacts.begin() + previous_range[k].second;
-  const BodyState& sa = states[c.a];
-  const BodyState& sb = states[c.b];
-  const auto first_previous = static_cast<std::int32_t>(lo - previous_contacts.begin());
-  ts.previous.clear();
-  for (auto it = lo; it != hi; ++it) {
-    // The memory moves with b: its normal and point are kept in b's frame. (The pair's
-    // orientation is canonical and the same every step, so normals need no flip.)
-    ts.previous.push_back({rotate(sb.orientation, it->local_normal),
-                           rotate(sb.orientation, it->local_point) + sb.position,
-                           settings.contact_range - it->penetration});
-  }
-
+  // The boxes meet.
+  const std::int32_t first_previous = previous_patches(k, c, ts);
   ts.pair_out.clear();
-  // The narrow phase's memory rules work at the scale of the smaller body.
-  NarrowPhaseParams params;
-  params.range = eps;
-  params.length_scale = std::min(motions[c.a] == Motion::free ? radii[c.a] : inf,
-                                 motions[c.b] == Motion::free ? radii[c.b] : inf);
-  if (!std::isfinite(params.length_scale)) params.length_scale = 0.0;
-  const auto convex = [&](BodyId id) {
-    return kinds[id] == BodyKind::sphere || shapes[body_shape[id]].convex;
-  };
-  params.convex_pair =
-      motions[c.a] == Motion::free && motions[c.b] == Motion::free && convex(c.a) && convex(c.b);
-  if (kinds[c.a] == BodyKind::sphere) {
-    // Sphere against the triangles of mesh b near it: query b's tree in b's body frame.
-    const Aabb box = grown(sphere_bounds(sa.position, radii[c.a]), box_margin);
-    need_triangle_boxes(c.b, ts);
-    const MeshWorld& mw = mesh_world[c.b];
-    const BodyFrame frame = to_body_frame(c.b);
-    const Mat3& rt = frame.rotation;
-    const Aabb local = transformed(box, rt, frame.shift);
-    ts.triangles.clear();
-    std::size_t kept = 0;
-    if (motions[c.b] == Motion::fixed && settings.triangle_cache) {
-      // A fixed mesh: the tree hits of a box grown by the slack, kept while the sphere stays
-      // within half of it. The current query box lies inside that box (with room to spare for
-      // round-off), so the hits whose boxes overlap the current query are the tree's own hits.
-      const std::span<const std::uint32_t> hits =
-          cached_triangles(k, sa.position, radii[c.a], rt, frame.shift, c.b, ts);
-      const std::vector<Aabb>& lb = body_local_boxes(c.b);
-      for (std::uint32_t t : hits)
-        if (overlaps(lb[t], local) && overlaps(mw.triangle_boxes[t], box))
-          ts.triangles.push_back(t);
-      kept = ts.triangles.size();
-    } else {
-      body_bvh(c.b).query(local, ts.triangles);
-      // Keep those whose world box really overlaps (the local box is conservative).
-      for (std::uint32_t t : ts.triangles)
-        if (overlaps(mw.triangle_boxes[t], box)) ts.triangles[kept++] = t;
-    }
-    ts.culled += mw.triangle_boxes.size() - kept;  // all of b's triangles but these
-    ts.triangles.resize(kept);
-    ts.tested += kept;
-    if (kept == 0) return;  // no element, so no patch (4 in 10 of the peers' sphere–mesh pairs)
-    sphere_mesh(sa.position, radii[c.a], view(c.b), ts.triangles, params, ts.previous, ts.narrow,
-                ts.pair_out);
+  const NarrowPhaseParams params = pair_params(c);
+  const BodyId scan = scan_a ? c.a : c.b, tree = scan_a ? c.b : c.a;
+  const MeshWorld& ws = mesh_world[scan];
+  const MeshWorld& wt = mesh_world[tree];
+  const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
+  const BodyFrame frame = to_body_frame(tree);
+  const Mat3& rt = frame.rotation;
+  const Vec3& tt = frame.shift;
+  // Reused from an earlier step while the bodies have moved less than the slack, else searched
+  // with every threshold raised by it (when the cache is on) and kept.
+  PairCache& cache = pair_cache[k];
+  const bool caching = settings.pair_cache;
+  double moved = 0.0;  // how much nearer a kept pair can be than when its list was made
+  if (caching && reuse_pairs(k, ts, cache, moved)) {
+    plane_normals[k] = previous_plane_normals[previous_candidate[k]];
+    ++ts.cached_pairs;
   } else {
-    // Two meshes whose boxes meet (tested above).
-    const BodyId scan = scan_a ? c.a : c.b, tree = scan_a ? c.b : c.a;
-    const MeshWorld& ws = mesh_world[scan];
-    const MeshWorld& wt = mesh_world[tree];
-    const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
-    const BodyFrame frame = to_body_frame(tree);
-    const Mat3& rt = frame.rotation;
-    const Vec3& tt = frame.shift;
-    // Reused from an earlier step while the bodies have moved less than the slack, else searched
-    // with every threshold raised by it (when the cache is on) and kept.
-    PairCache& cache = pair_cache[k];
-    const bool caching = settings.pair_cache;
-    double moved = 0.0;  // how much nearer a kept pair can be than when its list was made
-    if (caching && reuse_pairs(k, ts, cache, moved)) {
-      plane_normals[k] = previous_plane_normals[previous_candidate[k]];
-      ++ts.cached_pairs;
-    } else {
-      const double slack = caching ? pair_slack : 0.0;
-      const double margin = box_margin + slack;
-      ts.triangle_pairs.clear();
-      // The search: on return, ts.triangle_pairs holds the pairs (none when the pair is culled).
-      [&] {
-        // A large tree mesh (an obstacle) is queried once, with the scanned body's grown box
-        // carried into its frame and padded by 1e-9 of the coordinates' size, far above the
-        // round-off by which a carried triangle box could poke out of it: the hits hold every
-        // triangle the tree would return for any scanned triangle's box, in ascending id order.
-        // With none (most particles in a hopper, away from its walls) the pair has no candidate.
-        const bool large_tree = wt.triangle_boxes.size() > kBruteForceTriangles;
+    const double slack = caching ? pair_slack : 0.0;
+    const double margin = box_margin + slack;
+    ts.triangle_pairs.clear();
+    // The search: on return, ts.triangle_pairs holds the pairs (none when the pair is culled).
+    [&] {
+      // A large tree mesh (an obstacle) is queried once, with the scanned body's grown box
+      // carried into its frame and padded by 1e-9 of the coordinates' size, far above the
+      // round-off by which a carried triangle box could poke out of it: the hits hold every
+      // triangle the tree would return for any scanned triangle's box, in ascending id order.
+      // With none (most particles in a hopper, away from its walls) the pair has no candidate.
+      const bool large_tree = wt.triangle_boxes.size() > kBruteForceTriangles;
+      if (large_tree) {
+        const Aabb body = grown(ws.box, margin);
+        const Vec3& p = states[tree].position;
+        const double size = max_abs(body) + max_abs(p);
+        ts.triangles.clear();
+        body_bvh(tree).query(grown(transformed(body, rt, tt), 1e-9 * size), ts.triangles);
+        if (ts.triangles.empty()) return;
+      }
+      // A plane between two convex meshes: no candidate when they are out of range of each other
+      // (most pairs that pass the box test), else only the triangles near the plane.
+      const Slabs slabs = separating_slabs(k, slack, ts);
+      if (slabs.active && slabs.b_bottom - slabs.a_top > slabs.limit) return;
+      // Can triangle s of the scanned body, t of the tree body, come within range?
+      const std::vector<double>& scan_slab = scan_a ? ts.slab_a : ts.slab_b;
+      const std::vector<double>& tree_slab = scan_a ? ts.slab_b : ts.slab_a;
+      auto near_plane_scan = [&](std::uint32_t s) {
+        return !slabs.active || (scan_a ? slabs.b_bottom - scan_slab[s] <= slabs.limit
+                                        : scan_slab[s] - slabs.a_top <= slabs.limit);
+      };
+      auto near_plane_tree = [&](std::uint32_t t) {
+        return !slabs.active || (scan_a ? tree_slab[t] - slabs.a_top <= slabs.limit
+                                        : slabs.b_bottom - tree_slab[t] <= slabs.limit);
+      };
+      auto slabs_meet = [&](std::uint32_t s, std::uint32_t t) {
+        return !slabs.active || (scan_a ? tree_slab[t] - scan_slab[s] <= slabs.limit
+                                        : scan_slab[s] - tree_slab[t] <= slabs.limit);
+      };
+      need_triangle_boxes(scan, ts);
+      need_triangle_boxes(tree, ts);
+      const Aabb tree_box = grown(wt.box, margin);
+      // A pair (s, t) is a candidate when s's box grown by the margin, sbox, overlaps the tree
+      // body's grown box, t's box in the tree's frame overlaps sbox carried into that frame (the
+      // tree query), and t's world box overlaps sbox.
+      ts.scan_hits.clear();
+      ts.scan_boxes.clear();
+      ts.scan_local.clear();
+      Aabb reach = empty_aabb();  // the union of the sboxes that pass the first test
+      for (std::uint32_t s = 0; s < ws.triangle_boxes.size(); ++s) {
+        if (!near_plane_scan(s)) continue;
+        const Aabb sbox = grown(ws.triangle_boxes[s], margin);
+        if (!overlaps(sbox, tree_box)) continue;
+        ts.scan_hits.push_back(s);
+        ts.scan_boxes.push_back(sbox);
+        ts.scan_local.push_back(transformed(sbox, rt, tt));
+        reach = merged(reach, sbox);
+      }
+      const auto hits = static_cast<std::uint32_t>(ts.scan_hits.size());
+      // The heights over t's plane of the scanned triangles' corners (of all the scanned body's
+      // vertices when they are fewer): true when they all lie beyond the limit on one side.
+      const auto& scan_tris = body_mesh(scan).triangles;
+      const auto& tree_tris = body_mesh(tree).triangles;
+      const bool all_vertices = ws.vertices.size() <= 3 * static_cast<std::size_t>(hits);
+      // Where no GJK plane culls (a body that is not convex: between two convex bodies the face
+      // planes drop 1.5 % more pairs and cost more than those pairs, measured), for a scanned
+      // body without slivers (the kernel's distance is then as good as the heights) and of few
+      // enough vertices to test per tree triangle.
+      const bool face_planes =
+          settings.separating_planes && !slabs.active && shapes[body_shape[scan]].well_shaped &&
+          std::min(ws.vertices.size(), 3 * static_cast<std::size_t>(hits)) <= kFacePlaneVertices;
+      const double face_limit = face_planes ? cull_limit(eps, ws.box, wt.box) + slack : 0.0;
+      auto beyond_face_plane = [&](std::uint32_t t) {
+        const Vec3& p0 = wt.vertices[tree_tris[t][0]];
+        const Triangle tri{p0, wt.vertices[tree_tris[t][1]], wt.vertices[tree_tris[t][2]]};
+        // A sliver's normal is noise: with every angle's sine at least kSliverSine the heights
+        // are within ~1e-11 of the coordinates' size; thinner triangles are not tested.
+        const Vec3 n = cross(tri.b - p0, tri.c - p0);
+        if (!well_shaped(tri, n)) return false;
+        const Vec3 u = n / norm(n);
+        double h_min = inf, h_max = -inf;
+        auto straddles = [&](const Vec3& v) {
+          const double h = dot(u, v - p0);
+          h_min = std::min(h_min, h);
+          h_max = std::max(h_max, h);
+          return h_min <= face_limit && h_max >= -face_limit;
+        };
+        if (all_vertices) {
+          for (const Vec3& v : ws.vertices)
+            if (straddles(v)) return false;
+        } else {
+          for (const std::uint32_t s : ts.scan_hits)
+            for (const std::uint32_t v : scan_tris[s])
+              if (straddles(ws.vertices[v])) return false;
+        }
+        return h_min > face_limit || h_max < -face_limit;
+      };
+      if (hits > 0) {
+        // The tree's triangles that can meet an sbox: only t whose world box overlaps `reach` can
+        // overlap one (reach contains each exactly). A small tree mesh is tested box by box; a
+        // large one's are among the hits of its query above (the tree returns exactly the
+        // triangles whose local box overlaps the query box: every node's box is the exact union
+        // of its children's).
+        const std::vector<Aabb>& local = body_local_boxes(tree);
+        ts.tree_hits.clear();
+        auto offer = [&](std::uint32_t t) {
+          if (overlaps(reach, wt.triangle_boxes[t]) && near_plane_tree(t))
+            ts.tree_hits.push_back(t);
+        };
         if (large_tree) {
-          const Aabb body = grown(ws.box, margin);
-          const Vec3& p = states[tree].position;
-          const double size = max_abs(body) + max_abs(p);
-          ts.triangles.clear();
-          body_bvh(tree).query(grown(transformed(body, rt, tt), 1e-9 * size), ts.triangles);
-          if (ts.triangles.empty()) return;
+          for (const std::uint32_t t : ts.triangles) offer(t);
+        } else {
+          for (std::uint32_t t = 0; t < wt.triangle_boxes.size(); ++t) offer(t);
         }
-        // A plane between two convex meshes: no candidate when they are out of range of each other
-        // (most pairs that pass the box test), else only the triangles near the plane.
-        const Slabs slabs = separating_slabs(k, slack, ts);
-        if (slabs.active && slabs.b_bottom - slabs.a_top > slabs.limit) return;
-        // Can triangle s of the scanned body, t of the tree body, come within range?
-        const std::vector<double>& scan_slab = scan_a ? ts.slab_a : ts.slab_b;
-        const std::vector<double>& tree_slab = scan_a ? ts.slab_b : ts.slab_a;
-        auto near_plane_scan = [&](std::uint32_t s) {
-          return !slabs.active || (scan_a ? slabs.b_bottom - scan_slab[s] <= slabs.limit
-                                          : scan_slab[s] - slabs.a_top <= slabs.limit);
+        // A tree triangle with every scanned triangle beyond its plane by more than the range,
+        // all on one side, is out of range of each of them (two triangles are at least as far
+        // apart as one is from the other's plane when it lies on one side of it): an obstacle's
+        // triangle with a particle wholly in front of it. The margin over the range (the slabs'
+        // limit) is orders of magnitude above the round-off of these heights and of the kernel's
+        // distance, so a dropped triangle is one the kernel would have put out of range.
+        if (face_planes && !ts.tree_hits.empty())
+          std::erase_if(ts.tree_hits, [&](std::uint32_t t) { return beyond_face_plane(t); });
+        // The pair test is the tree query's own (t's local box against the carried sbox) and the
+        // world boxes'. Looping over a then b gives the canonical order with no sort.
+        auto hit = [&](std::uint32_t i, std::uint32_t t) {
+          return overlaps(ts.scan_boxes[i], wt.triangle_boxes[t]) &&
+                 overlaps(local[t], ts.scan_local[i]) && slabs_meet(ts.scan_hits[i], t);
         };
-        auto near_plane_tree = [&](std::uint32_t t) {
-          return !slabs.active || (scan_a ? tree_slab[t] - slabs.a_top <= slabs.limit
-                                          : slabs.b_bottom - tree_slab[t] <= slabs.limit);
-        };
-        auto slabs_meet = [&](std::uint32_t s, std::uint32_t t) {
-          return !slabs.active || (scan_a ? tree_slab[t] - scan_slab[s] <= slabs.limit
-                                          : scan_slab[s] - tree_slab[t] <= slabs.limit);
-        };
-        need_triangle_boxes(scan, ts);
-        need_triangle_boxes(tree, ts);
-        const Aabb tree_box = grown(wt.box, margin);
-        // A pair (s, t) is a candidate when s's box grown by the margin, sbox, overlaps the tree
-        // body's grown box, t's box in the tree's frame overlaps sbox carried into that frame (the
-        // tree query), and t's world box overlaps sbox.
-        ts.scan_hits.clear();
-        ts.scan_boxes.clear();
-        ts.scan_local.clear();
-        Aabb reach = empty_aabb();  // the union of the sboxes that pass the first test
-        for (std::uint32_t s = 0; s < ws.triangle_boxes.size(); ++s) {
-          if (!near_plane_scan(s)) continue;
-          const Aabb sbox = grown(ws.triangle_boxes[s], margin);
-          if (!overlaps(sbox, tree_box)) continue;
-          ts.scan_hits.push_back(s);
-          ts.scan_boxes.push_back(sbox);
-          ts.scan_local.push_back(transformed(sbox, rt, tt));
-          reach = merged(reach, sbox);
-        }
-        const auto hits = static_cast<std::uint32_t>(ts.scan_hits.size());
-        // The heights over t's plane of the scanned triangles' corners (of all the scanned body's
-        // vertices when they are fewer): true when they all lie beyond the limit on one side.
-        const auto& scan_tris = body_mesh(scan).triangles;
-        const auto& tree_tris = body_mesh(tree).triangles;
-        const bool all_vertices = ws.vertices.size() <= 3 * static_cast<std::size_t>(hits);
-        // Where no GJK plane culls (a body that is not convex: between two convex bodies the face
-        // planes drop 1.5 % more pairs and cost more than those pairs, measured), for a scanned
-        // body without slivers (the kernel's distance is then as good as the heights) and of few
-        // enough vertices to test per tree triangle.
-        const bool face_planes =
-            settings.separating_planes && !slabs.active && shapes[body_shape[scan]].well_shaped &&
-            std::min(ws.vertices.size(), 3 * static_cast<std::size_t>(hits)) <= kFacePlaneVertices;
-        const double face_limit = face_planes ? cull_limit(eps, ws.box, wt.box) + slack : 0.0;
-        auto beyond_face_plane = [&](std::uint32_t t) {
-          const Vec3& p0 = wt.vertices[tree_tris[t][0]];
-          const Triangle tri{p0, wt.vertices[tree_tris[t][1]], wt.vertices[tree_tris[t][2]]};
-          // A sliver's normal is noise: with every angle's sine at least kSliverSine the heights
-          // are within ~1e-11 of the coordinates' size; thinner triangles are not tested.
-          const Vec3 n = cross(tri.b - p0, tri.c - p0);
-          if (!well_shaped(tri, n)) return false;
-          const Vec3 u = n / norm(n);
-          double h_min = inf, h_max = -inf;
-          auto straddles = [&](const Vec3& v) {
-            const double h = dot(u, v - p0);
-            h_min = std::min(h_min, h);
-            h_max = std::max(h_max, h);
-            return h_min <= face_limit && h_max >= -face_limit;
-          };
-          if (all_vertices) {
-            for (const Vec3& v : ws.vertices)
-              if (straddles(v)) return false;
-          } else {
-            for (const std::uint32_t s : ts.scan_hits)
-              for (const std::uint32_t v : scan_tris[s])
-                if (straddles(ws.vertices[v])) return false;
-          }
-          return h_min > face_limit || h_max < -face_limit;
-        };
-        if (hits > 0) {
-          // The tree's triangles that can meet an sbox: only t whose world box overlaps `reach` can
-          // overlap one (reach contains each exactly). A small tree mesh is tested box by box; a
-          // large one's are among the hits of its query above (the tree returns exactly the
-          // triangles whose local box overlaps the query box: every node's box is the exact union
-          // of its children's).
-          const std::vector<Aabb>& local = body_local_boxes(tree);
-          ts.tree_hits.clear();
-          auto offer = [&](std::uint32_t t) {
-            if (overlaps(reach, wt.triangle_boxes[t]) && near_plane_tree(t))
-              ts.tree_hits.push_back(t);
-          };
-          if (large_tree) {
-            for (const std::uint32_t t : ts.triangles) offer(t);
-          } else {
-            for (std::uint32_t t = 0; t < wt.triangle_boxes.size(); ++t) offer(t);
-          }
-          // A tree triangle with every scanned triangle beyond its plane by more than the range,
-          // all on one side, is out of range of each of them (two triangles are at least as far
-          // apart as one is from the other's plane when it lies on one side of it): an obstacle's
-          // triangle with a particle wholly in front of it. The margin over the range (the slabs'
-          // limit) is orders of magnitude above the round-off of these heights and of the kernel's
-          // distance, so a dropped triangle is one the kernel would have put out of range.
-          if (face_planes && !ts.tree_hits.empty())
-            std::erase_if(ts.tree_hits, [&](std::uint32_t t) { return beyond_face_plane(t); });
-          // The pair test is the tree query's own (t's local box against the carried sbox) and the
-          // world boxes'. Looping over a then b gives the canonical order with no sort.
-          auto hit = [&](std::uint32_t i, std::uint32_t t) {
-            return overlaps(ts.scan_boxes[i], wt.triangle_boxes[t]) &&
-                   overlaps(local[t], ts.scan_local[i]) && slabs_meet(ts.scan_hits[i], t);
-          };
-          if (large_tree && hits > kPairsByTreeQuery && ts.tree_hits.size() > kPairsByTreeQuery) {
-            // Many on both sides (two large meshes): hits × tree_hits box tests would cost more
-            // than a tree query per scanned triangle, whose hits (the same test as `hit`'s second)
-            // are kept when they are among tree_hits; then the canonical order by a sort.
-            for (std::uint32_t i = 0; i < hits; ++i) {
-              ts.triangles.clear();
-              body_bvh(tree).query(ts.scan_local[i], ts.triangles);
-              for (const std::uint32_t t : ts.triangles) {
-                if (!std::binary_search(ts.tree_hits.begin(), ts.tree_hits.end(), t) || !hit(i, t))
-                  continue;
-                ts.triangle_pairs.push_back(scan_a ? TrianglePair{ts.scan_hits[i], t}
-                                                   : TrianglePair{t, ts.scan_hits[i]});
-              }
+        if (large_tree && hits > kPairsByTreeQuery && ts.tree_hits.size() > kPairsByTreeQuery) {
+          // Many on both sides (two large meshes): hits × tree_hits box tests would cost more
+          // than a tree query per scanned triangle, whose hits (the same test as `hit`'s second)
+          // are kept when they are among tree_hits; then the canonical order by a sort.
+          for (std::uint32_t i = 0; i < hits; ++i) {
+            ts.triangles.clear();
+            body_bvh(tree).query(ts.scan_local[i], ts.triangles);
+            for (const std::uint32_t t : ts.triangles) {
+              if (!std::binary_search(ts.tree_hits.begin(), ts.tree_hits.end(), t) || !hit(i, t))
+                continue;
+              ts.triangle_pairs.push_back(scan_a ? TrianglePair{ts.scan_hits[i], t}
+                                                 : TrianglePair{t, ts.scan_hits[i]});
             }
-            std::sort(ts.triangle_pairs.begin(), ts.triangle_pairs.end(),
-                      [](const TrianglePair& x, const TrianglePair& y) {
-                        return x.a != y.a ? x.a < y.a : x.b < y.b;
-                      });
-          } else if (scan_a) {
-            for (std::uint32_t i = 0; i < hits; ++i)
-              for (const std::uint32_t t : ts.tree_hits)
-                if (hit(i, t)) ts.triangle_pairs.push_back({ts.scan_hits[i], t});
-          } else {
-            for (const std::uint32_t t : ts.tree_hits)
-              for (std::uint32_t i = 0; i < hits; ++i)
-                if (hit(i, t)) ts.triangle_pairs.push_back({t, ts.scan_hits[i]});
           }
+          std::sort(ts.triangle_pairs.begin(), ts.triangle_pairs.end(),
+                    [](const TrianglePair& x, const TrianglePair& y) {
+                      return x.a != y.a ? x.a < y.a : x.b < y.b;
+                    });
+        } else if (scan_a) {
+          for (std::uint32_t i = 0; i < hits; ++i)
+            for (const std::uint32_t t : ts.tree_hits)
+              if (hit(i, t)) ts.triangle_pairs.push_back({ts.scan_hits[i], t});
+        } else {
+          for (const std::uint32_t t : ts.tree_hits)
+            for (std::uint32_t i = 0; i < hits; ++i)
+              if (hit(i, t)) ts.triangle_pairs.push_back({t, ts.scan_hits[i]});
         }
-      }();
-      if (caching) {
-        // Only the pairs within the range plus the slack by the exact kernel: the others cannot
-        // come within range while the list is reused, so the steps that reuse it skip them.
-        ts.pair_distances.clear();
-        if (!ts.triangle_pairs.empty())
-          keep_pairs_within(view(c.a), view(c.b), ts.triangle_pairs, eps + slack, ts.narrow,
-                            ts.pair_distances);
-        cache.a = {states[c.a].position, states[c.a].orientation};
-        cache.b = {states[c.b].position, states[c.b].orientation};
-        keep_pairs(k, ts, cache, ts.triangle_pairs, ts.pair_distances);
       }
-    }
-    std::span<const TrianglePair> pairs = ts.triangle_pairs;
+    }();
     if (caching) {
-      // Of the kept pairs, those that can be in range now: a pair that was farther than the range
-      // by more than the bodies have moved since is out of range and apart (its distance is at
-      // least that bound, and positive), and mesh_mesh() would drop it. The bound must be
-      // positive too: with ε = 0 an intersecting pair (distance 0) is not below the range, but
-      // mesh_mesh() keeps it.
-      const std::span<const TrianglePair> kept = kept_pairs(ts, cache);
-      const std::span<const double> distance = kept_distances(ts, cache);
-      ts.near_pairs.clear();
-      for (std::size_t i = 0; i < kept.size(); ++i) {
-        const double least = distance[i] - moved;
-        if (!(least >= eps && least > 0.0)) ts.near_pairs.push_back(kept[i]);
-      }
-      pairs = ts.near_pairs;
+      // Only the pairs within the range plus the slack by the exact kernel: the others cannot
+      // come within range while the list is reused, so the steps that reuse it skip them.
+      ts.pair_distances.clear();
+      if (!ts.triangle_pairs.empty())
+        keep_pairs_within(view(c.a), view(c.b), ts.triangle_pairs, eps + slack, ts.narrow,
+                          ts.pair_distances);
+      cache.a = {states[c.a].position, states[c.a].orientation};
+      cache.b = {states[c.b].position, states[c.b].orientation};
+      keep_pairs(k, ts, cache, ts.triangle_pairs, ts.pair_distances);
     }
-    ts.tested += pairs.size();
-    ts.culled += all_pairs - pairs.size();
-    // The pair's triangle pairs wait for the kernel with the others of this chunk
-    // (finish_mesh_pairs); a pair none of whose boxes come within range has no patch.
-    if (pairs.empty()) return;
-    need_triangle_boxes(c.a, ts);  // when the pairs come from the pair cache
-    need_triangle_boxes(c.b, ts);
-    const std::size_t begin =
-        mesh_mesh_collect(view(c.a), view(c.b), pairs, eps, ts.narrow, ts.batch);
-    if (ts.batch.size() == begin) return;
-    ts.pending.push_back({k, begin, ts.batch.size(), params,
-                          static_cast<std::uint32_t>(ts.previous_pool.size()),
-                          static_cast<std::uint32_t>(ts.previous.size()), first_previous});
-    ts.previous_pool.insert(ts.previous_pool.end(), ts.previous.begin(), ts.previous.end());
-    return;
   }
-  append_patches(ts, k, first_previous);
+  std::span<const TrianglePair> pairs = ts.triangle_pairs;
+  if (caching) {
+    // Of the kept pairs, those that can be in range now: a pair that was farther than the range
+    // by more than the bodies have moved since is out of range and apart (its distance is at
+    // least that bound, and positive), and mesh_mesh() would drop it. The bound must be
+    // positive too: with ε = 0 an intersecting pair (distance 0) is not below the range, but
+    // mesh_mesh() keeps it.
+    const std::span<const TrianglePair> kept = kept_pairs(ts, cache);
+    const std::span<const double> distance = kept_distances(ts, cache);
+    ts.near_pairs.clear();
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+      const double least = distance[i] - moved;
+      if (!(least >= eps && least > 0.0)) ts.near_pairs.push_back(kept[i]);
+    }
+    pairs = ts.near_pairs;
+  }
+  ts.tested += pairs.size();
+  ts.culled += all_pairs - pairs.size();
+  // The pair's triangle pairs wait for the kernel with the others of this chunk
+  // (finish_mesh_pairs); a pair none of whose boxes come within range has no patch.
+  if (pairs.empty()) return;
+  need_triangle_boxes(c.a, ts);  // when the pairs come from the pair cache
+  need_triangle_boxes(c.b, ts);
+  const std::size_t begin =
+      mesh_mesh_collect(view(c.a), view(c.b), pairs, eps, ts.narrow, ts.batch);
+  if (ts.batch.size() == begin) return;
+  ts.pending.push_back({k, begin, ts.batch.size(), params,
+                        static_cast<std::uint32_t>(ts.previous_pool.size()),
+                        static_cast<std::uint32_t>(ts.previous.size()), first_previous});
+  ts.previous_pool.insert(ts.previous_pool.end(), ts.previous.begin(), ts.previous.end());
 }
 
 // Candidate k's patches in ts.pair_out onto ts.out, their previous patch counted in
@@ -1537,7 +1559,7 @@ void World::Impl::append_patches(ThreadScratch& ts, std::uint32_t k, std::int32_
   }
 }
 
-// The mesh pairs of a chunk that narrow_pair left pending: their triangle pairs through the
+// The mesh pairs of a chunk that mesh_mesh_pair left pending: their triangle pairs through the
 // kernel in one batch, then each pair's patches (the same bits as one kernel run per pair: its
 // lanes are independent), appended to ts.out with the pair's patch count.
 void World::Impl::finish_mesh_pairs(ThreadScratch& ts) {
@@ -1578,7 +1600,8 @@ void World::Impl::narrow_phase() {
   std::swap(plane_keys, previous_plane_keys);
   std::swap(plane_normals, previous_plane_normals);
   plane_keys.resize(candidates.size());
-  plane_normals.resize(candidates.size());  // each zeroed by its pair's narrow_pair
+  // Each zeroed by its pair's sphere_pair, sphere_mesh_pair or mesh_mesh_pair.
+  plane_normals.resize(candidates.size());
   for (std::size_t k = 0; k < candidates.size(); ++k) plane_keys[k] = pair_key(candidates[k]);
   // Each candidate's patches and its own entry of the last step: all three lists are sorted by
   // key, so one merge walk finds them all (a binary search per pair strode through the 200-byte
@@ -1643,8 +1666,12 @@ void World::Impl::narrow_phase() {
           patch_offsets[static_cast<std::size_t>(k) + 1] = sphere_pair(k, c, ts);
           continue;
         }
+        if (kinds[c.a] == BodyKind::sphere) {  // a sphere and a mesh (the sphere is always a)
+          patch_offsets[static_cast<std::size_t>(k) + 1] = sphere_mesh_pair(k, c, ts);
+          continue;
+        }
         const std::size_t before = ts.out.size();
-        narrow_pair(k, ts);
+        mesh_mesh_pair(k, ts);
         patch_offsets[static_cast<std::size_t>(k) + 1] =
             static_cast<std::uint32_t>(ts.out.size() - before);
       }
@@ -1698,8 +1725,8 @@ void World::Impl::narrow_phase() {
         ct.force_penetration = settings.contact_range - po.patch.force_distance;
         ct.pressure = po.patch.pressure;
         ct.reference_area = ct.area;
-        // The memory in b's frame, which the next step's narrow_pair reads; a sphere pair's
-        // patch reads none of it (sphere_pair), so its stays zero.
+        // The memory in b's frame, which the next step's sphere_mesh_pair and mesh_mesh_pair
+        // read; a sphere pair's patch reads none of it (sphere_pair), so its stays zero.
         if (kinds[c.a] != BodyKind::sphere || kinds[c.b] != BodyKind::sphere) {
           const Quat to_b = conjugate(states[c.b].orientation);
           ct.local_normal = rotate(to_b, ct.normal);
