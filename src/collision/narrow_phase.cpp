@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include "tridem/collision/aabb.hpp"
@@ -47,8 +48,8 @@ Vec3 unit_normal(const Triangle& t) { return normalized(area_normal(t)); }
 // Boxes.
 
 // Lower bound of the distance between the boxes (<= 0 when they overlap): the largest gap
-// along an axis.
-double box_gap(const Aabb& a, const Aabb& b) {
+// along an axis. Inlined: a call per candidate triangle was 2 % of the peers' sphere step.
+[[gnu::always_inline]] inline double box_gap(const Aabb& a, const Aabb& b) {
   double g = -kInf;
   for (int i = 0; i < 3; ++i) g = std::max({g, a.min[i] - b.max[i], b.min[i] - a.max[i]});
   return g;
@@ -782,9 +783,15 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
                  NarrowPhaseScratch& scratch, std::vector<PatchGeometry>& out) {
   NarrowPhaseScratch& s = scratch;
   const double range = params.range;
-  s.keys.clear();
-  for (const std::uint32_t t : candidate_triangles) s.keys.push_back(t);
-  sorted_unique(s.keys);
+  // In ascending order, once each (the tree's hits, and the world's cached lists, already are).
+  std::span<const std::uint32_t> triangles = candidate_triangles;
+  if (std::adjacent_find(triangles.begin(), triangles.end(), std::greater_equal<>{}) !=
+      triangles.end()) {
+    s.triangles.assign(triangles.begin(), triangles.end());
+    std::sort(s.triangles.begin(), s.triangles.end());
+    s.triangles.erase(std::unique(s.triangles.begin(), s.triangles.end()), s.triangles.end());
+    triangles = s.triangles;
+  }
 
   // Elements: the analytic signed distance to each triangle (closest point q, v = c − q). A
   // centre behind the face's plane is inside the body: d = −|v| − R with the normal −v/|v|
@@ -807,8 +814,7 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
   // 98 % of the closest points of the SPEC §6 sphere hopper, nearly all dropped by the side rule)
   // is set aside until the nearest front distance is known (out_of_contention below).
   s.behind_triangles.clear();
-  for (const std::uint64_t key : s.keys) {
-    const auto t = static_cast<std::uint32_t>(key);
+  for (const std::uint32_t t : triangles) {
     if (boxes && box_gap(sphere_box, mesh.triangle_boxes[t]) > range) continue;
     // On the canonical corner order (mirror_canonical), like closest_point_on_triangle: a sphere
     // and its mirror image against mirror-image triangles get mirror-image elements, bit for bit.

@@ -1286,11 +1286,10 @@ std::uint32_t World::Impl::sphere_mesh_pair(std::uint32_t k, const Candidate& c,
     if (!hits.empty()) {
       const Aabb local = transformed(box, rt, frame.shift);
       const std::vector<Aabb>& lb = body_local_boxes(c.b);
+      ts.triangles.resize(hits.size());  // written in place: push_back is not inlined
       for (std::uint32_t t : hits)
-        if (overlaps(lb[t], local) && overlaps(mw.triangle_boxes[t], box))
-          ts.triangles.push_back(t);
+        if (overlaps(lb[t], local) && overlaps(mw.triangle_boxes[t], box)) ts.triangles[kept++] = t;
     }
-    kept = ts.triangles.size();
   } else {
     body_bvh(c.b).query(transformed(box, rt, frame.shift), ts.triangles);
     // Keep those whose world box really overlaps (the local box is conservative).

@@ -249,7 +249,8 @@ struct TrianglePairBatch {
 
 // Scratch memory reused between calls (no allocation in the step after warm-up). One per thread.
 struct NarrowPhaseScratch {
-  std::vector<std::uint64_t> keys;  // sorted candidates, then sorted (vertex, element) keys
+  std::vector<std::uint64_t> keys;       // sorted candidates, then sorted (vertex, element) keys
+  std::vector<std::uint32_t> triangles;  // sphere–mesh: the candidates sorted, when they were not
   std::vector<narrow_phase_detail::Element> elements;
   std::vector<std::uint32_t> parent;  // union–find (mesh–mesh), descent pointers (sphere–mesh)
   std::vector<std::uint32_t> group_of;     // element -> group
