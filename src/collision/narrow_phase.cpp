@@ -899,50 +899,56 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
   // tessellation. No normal agreement is asked of a descent: an element with a strictly nearer
   // neighbour is not a minimum, whatever its direction — the neighbour triangle of a sphere deep
   // in a tessellated floor has its closest point on the shared edge, more than 60° off vertical.
-  auto less = [&](std::uint32_t x, std::uint32_t y) {
-    const Element &ex = s.elements[x], &ey = s.elements[y];
-    return ex.distance < ey.distance || (ex.distance == ey.distance && ex.tb < ey.tb);
-  };
-  s.parent.assign(n, kNone);
-  auto offer = [&](std::uint32_t from, std::uint32_t to) {
-    if (s.elements[from].interior || !less(to, from)) return;
-    if (s.parent[from] == kNone || less(to, s.parent[from])) s.parent[from] = to;
-  };
-  if (params.convex_pair) {
-    // A sphere and a convex mesh: one contact, the nearest element.
-    std::uint32_t best = 0;
-    for (std::uint32_t i = 1; i < n; ++i)
-      if (less(i, best)) best = i;
-    for (std::uint32_t i = 0; i < n; ++i) s.parent[i] = i == best ? kNone : best;
-  } else {
-    s.keys.clear();
-    for (std::uint32_t i = 0; i < n; ++i)
-      for (const std::uint32_t v : mesh.triangles[s.elements[i].tb])
-        s.keys.push_back(vertex_key(1, v, i));
-    std::sort(s.keys.begin(), s.keys.end());
-    for_each_vertex_sharing_pair(s.keys, [&](std::uint32_t p, std::uint32_t q) {
-      offer(p, q);
-      offer(q, p);
-    });
-  }
-  // Roots: descents strictly decrease (d, triangle), so they end. The group is numbered by its
-  // smallest element, not by its root.
-  s.group_of.assign(n, kNone);
-  auto root_of = [&](std::uint32_t i) {
-    while (s.parent[i] != kNone) i = s.parent[i];
-    return i;
-  };
-  s.root.clear();
   std::vector<std::uint32_t>& group_of = s.group_of;
-  std::vector<std::uint32_t>& root_group = s.group_start;  // root element -> group, temporarily
-  root_group.assign(n, kNone);
-  for (std::uint32_t i = 0; i < n; ++i) {
-    const std::uint32_t r = root_of(i);
-    if (root_group[r] == kNone) {
-      root_group[r] = static_cast<std::uint32_t>(s.root.size());
-      s.root.push_back(r);
+  if (n == 1) {
+    // One element (most pairs): its own group and patch, which the descent below also gives.
+    s.root.assign(1, 0);
+    group_of.assign(1, 0);
+  } else {
+    auto less = [&](std::uint32_t x, std::uint32_t y) {
+      const Element &ex = s.elements[x], &ey = s.elements[y];
+      return ex.distance < ey.distance || (ex.distance == ey.distance && ex.tb < ey.tb);
+    };
+    s.parent.assign(n, kNone);
+    auto offer = [&](std::uint32_t from, std::uint32_t to) {
+      if (s.elements[from].interior || !less(to, from)) return;
+      if (s.parent[from] == kNone || less(to, s.parent[from])) s.parent[from] = to;
+    };
+    if (params.convex_pair) {
+      // A sphere and a convex mesh: one contact, the nearest element.
+      std::uint32_t best = 0;
+      for (std::uint32_t i = 1; i < n; ++i)
+        if (less(i, best)) best = i;
+      for (std::uint32_t i = 0; i < n; ++i) s.parent[i] = i == best ? kNone : best;
+    } else {
+      s.keys.clear();
+      for (std::uint32_t i = 0; i < n; ++i)
+        for (const std::uint32_t v : mesh.triangles[s.elements[i].tb])
+          s.keys.push_back(vertex_key(1, v, i));
+      std::sort(s.keys.begin(), s.keys.end());
+      for_each_vertex_sharing_pair(s.keys, [&](std::uint32_t p, std::uint32_t q) {
+        offer(p, q);
+        offer(q, p);
+      });
     }
-    group_of[i] = root_group[r];
+    // Roots: descents strictly decrease (d, triangle), so they end. The group is numbered by its
+    // smallest element, not by its root.
+    s.group_of.assign(n, kNone);
+    auto root_of = [&](std::uint32_t i) {
+      while (s.parent[i] != kNone) i = s.parent[i];
+      return i;
+    };
+    s.root.clear();
+    std::vector<std::uint32_t>& root_group = s.group_start;  // root element -> group, temporarily
+    root_group.assign(n, kNone);
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const std::uint32_t r = root_of(i);
+      if (root_group[r] == kNone) {
+        root_group[r] = static_cast<std::uint32_t>(s.root.size());
+        s.root.push_back(r);
+      }
+      group_of[i] = root_group[r];
+    }
   }
   const auto groups = static_cast<std::uint32_t>(s.root.size());
   s.patches.clear();
