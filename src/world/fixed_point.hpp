@@ -148,14 +148,15 @@ class ShortSum {
 
   void add(double x) {
     const double a = std::fabs(x);
-    exact_ &= (a < max_term) & ((a >= 0x1.0p-28) | (a == 0.0)) & (++terms_ <= max_terms);
+    exact_ &= (a < max_term) & ((a >= 0x1.0p-28) | (a == 0.0));
+    ++terms_;
     const double s = hi_ + x;  // TwoSum (Knuth): s + e = hi + x exactly
     const double b = s - hi_;
     const double e = (hi_ - (s - b)) + (x - b);
     hi_ = s;
     lo_ += e;
   }
-  bool exact() const { return exact_; }
+  bool exact() const { return exact_ && terms_ <= max_terms; }
   double value() const { return hi_ + lo_; }  // the sum when exact()
 
  private:
