@@ -1275,8 +1275,7 @@ std::uint32_t World::Impl::sphere_mesh_pair(std::uint32_t k, const Candidate& c,
   const MeshWorld& mw = mesh_world[c.b];
   const BodyFrame frame = to_body_frame(c.b);
   const Mat3& rt = frame.rotation;
-  ts.triangles.clear();
-  std::size_t kept = 0;
+  std::size_t kept = 0;  // the near triangles: the first `kept` of ts.triangles
   if (motions[c.b] == Motion::fixed && settings.triangle_cache) {
     // A fixed mesh: the tree hits of a box grown by the slack, kept while the sphere stays
     // within half of it. The current query box lies inside that box (with room to spare for
@@ -1286,24 +1285,25 @@ std::uint32_t World::Impl::sphere_mesh_pair(std::uint32_t k, const Candidate& c,
     if (!hits.empty()) {
       const Aabb local = transformed(box, rt, frame.shift);
       const std::vector<Aabb>& lb = body_local_boxes(c.b);
-      ts.triangles.resize(hits.size());  // written in place: push_back is not inlined
+      // Written in place, into a buffer that only grows (push_back and resize are calls).
+      if (ts.triangles.size() < hits.size()) ts.triangles.resize(hits.size());
       for (std::uint32_t t : hits)
         if (overlaps(lb[t], local) && overlaps(mw.triangle_boxes[t], box)) ts.triangles[kept++] = t;
     }
   } else {
+    ts.triangles.clear();
     body_bvh(c.b).query(transformed(box, rt, frame.shift), ts.triangles);
     // Keep those whose world box really overlaps (the local box is conservative).
     for (std::uint32_t t : ts.triangles)
       if (overlaps(mw.triangle_boxes[t], box)) ts.triangles[kept++] = t;
   }
   ts.culled += mw.triangle_boxes.size() - kept;  // all of b's triangles but these
-  ts.triangles.resize(kept);
   ts.tested += kept;
   if (kept == 0) return 0;  // no element, so no patch (4 in 10 of the peers' sphere–mesh pairs)
   const std::int32_t first_previous = previous_patches(k, c, ts);
   ts.pair_out.clear();
-  sphere_mesh(centre, radius, view(c.b), ts.triangles, pair_params(c), ts.previous, ts.narrow,
-              ts.pair_out);
+  sphere_mesh(centre, radius, view(c.b), std::span<const std::uint32_t>(ts.triangles.data(), kept),
+              pair_params(c), ts.previous, ts.narrow, ts.pair_out);
   append_patches(ts, k, first_previous);
   return static_cast<std::uint32_t>(ts.pair_out.size());
 }
