@@ -165,25 +165,23 @@ class ShortSum {
   bool exact_ = true;
 };
 
-struct ShortVec3 {
-  ShortSum x, y, z;
+// A sum of vectors, a Sum per component.
+template <class Sum>
+struct SumOfVec3 {
+  Sum x, y, z;
   void add(const Vec3& v) {
     x.add(v.x);
     y.add(v.y);
     z.add(v.z);
   }
-  bool exact() const { return x.exact() && y.exact() && z.exact(); }
   Vec3 value() const { return {x.value(), y.value(), z.value()}; }
 };
 
-struct FixedVec3 {
-  FixedSum x, y, z;
-  void add(const Vec3& v) {
-    x.add(v.x);
-    y.add(v.y);
-    z.add(v.z);
-  }
-  Vec3 value() const { return {x.value(), y.value(), z.value()}; }
+struct ShortVec3 : SumOfVec3<ShortSum> {
+  bool exact() const { return x.exact() && y.exact() && z.exact(); }
+};
+
+struct FixedVec3 : SumOfVec3<FixedSum> {
   static Vec3 single(const Vec3& v) {
     return {FixedSum::single(v.x), FixedSum::single(v.y), FixedSum::single(v.z)};
   }
