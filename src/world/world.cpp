@@ -1232,8 +1232,8 @@ std::uint32_t World::Impl::sphere_pair(std::uint32_t k, const Candidate& c, Thre
   return 1;
 }
 
-std::int32_t World::Impl::previous_patches(std::uint32_t k, const Candidate& c,
-                                           ThreadScratch& ts) const {
+inline std::int32_t World::Impl::previous_patches(std::uint32_t k, const Candidate& c,
+                                                  ThreadScratch& ts) const {
   // Found for every candidate at once in narrow_phase.
   const auto lo = previous_contacts.begin() + previous_range[k].first;
   const auto hi = previous_contacts.begin() + previous_range[k].second;
@@ -1249,7 +1249,7 @@ std::int32_t World::Impl::previous_patches(std::uint32_t k, const Candidate& c,
   return static_cast<std::int32_t>(lo - previous_contacts.begin());
 }
 
-NarrowPhaseParams World::Impl::pair_params(const Candidate& c) const {
+inline NarrowPhaseParams World::Impl::pair_params(const Candidate& c) const {
   // The narrow phase's memory rules work at the scale of the smaller body.
   NarrowPhaseParams params;
   params.range = settings.contact_range;
