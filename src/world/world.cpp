@@ -1881,7 +1881,8 @@ void World::Impl::gather(std::size_t i, Vec3& force, Vec3& torque) const {
   // FixedSum::single and FixedSum::pair give the same bits mostly without the integers, and a
   // body with none gets the empty sums' +0. Up to ShortSum::max_terms terms, the sums of
   // ShortSum, exact in doubles for terms of every contact of a granular flow, give the same bits
-  // too; the fixed point sums the others (and every component of a sum that ShortSum cannot).
+  // too; the fixed point sums the others, and both of a body's sums when any of their six
+  // components is not exact in doubles.
   const std::uint32_t begin = i + 1 < gather_offsets.size() ? gather_offsets[i] : 0;
   const std::uint32_t end = i + 1 < gather_offsets.size() ? gather_offsets[i + 1] : 0;
   switch (end - begin) {

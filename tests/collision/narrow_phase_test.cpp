@@ -517,7 +517,9 @@ TEST(SphereMesh, PlaneCullAndKeptPlanesChangeNoPatch) {
   // those with the centre deeper behind their plane than the nearest front triangle is away
   // (unless the memory may keep them), must change nothing, bit for bit: every field of every
   // patch equal with the cull on and off. Nor must the triangle planes a world keeps for a fixed
-  // mesh (MeshView::planes), against computing them at each use. Spheres of
+  // mesh (MeshView::planes), against computing them at each use. Nor must the order of the
+  // candidate triangles, or a triangle given twice (sphere_mesh sorts such a list; the world's
+  // come sorted, once each, and are used as given). Spheres of
   // several sizes near the thick-walled SPEC funnel (the centre is behind the far face's planes,
   // so the skipped triangles' distances may be needed by the side rule), around a granulate
   // (behind a face's plane outside a sharp edge) and around and inside a thin plate, at random
@@ -541,19 +543,28 @@ TEST(SphereMesh, PlaneCullAndKeptPlanesChangeNoPatch) {
     const Aabb sb{c - Vec3{2 * r, 2 * r, 2 * r}, c + Vec3{2 * r, 2 * r, 2 * r}};
     for (std::uint32_t j = 0; j < b.boxes.size(); ++j)
       if (boxes_overlap(sb, b.boxes[j], range)) tris.push_back(j);
-    std::vector<PatchGeometry> out[3];
-    for (const int config : {0, 1, 2}) {
+    // The candidates backwards, every other one twice.
+    std::vector<std::uint32_t> shuffled;
+    for (std::size_t i = tris.size(); i-- > 0;) {
+      shuffled.push_back(tris[i]);
+      if (i % 2 == 0) shuffled.push_back(tris[i]);
+    }
+    std::vector<PatchGeometry> out[4];
+    for (const int config : {0, 1, 2, 3}) {
       NarrowPhaseParams params{range, r};
       params.plane_cull = config > 0;
       const MeshView view = config == 2 ? b.view_with_planes() : b.view();
+      const std::vector<std::uint32_t>& candidates = config == 3 ? shuffled : tris;
       NarrowPhaseScratch scratch;
       std::vector<PatchGeometry> earlier;
-      if (before) sphere_mesh(*before, r, view, tris, params, {}, scratch, earlier);
+      if (before) sphere_mesh(*before, r, view, candidates, params, {}, scratch, earlier);
       const std::vector<PreviousPatch> prev = remember(earlier);
-      sphere_mesh(c, r, view, tris, params, prev, scratch, out[config]);
+      sphere_mesh(c, r, view, candidates, params, prev, scratch, out[config]);
     }
-    for (const int config : {1, 2}) {
-      const std::string what = label + (config == 1 ? " (cull)" : " (cull, kept planes)");
+    for (const int config : {1, 2, 3}) {
+      const std::string what = label + (config == 1   ? " (cull)"
+                                        : config == 2 ? " (cull, kept planes)"
+                                                      : " (cull, candidates shuffled, some twice)");
       ASSERT_EQ(out[0].size(), out[config].size())
           << what << describe(out[0]) << describe(out[config]);
       for (std::size_t k = 0; k < out[0].size(); ++k) {

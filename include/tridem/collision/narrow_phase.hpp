@@ -273,11 +273,6 @@ struct NarrowPhaseScratch {
   std::vector<narrow_phase_detail::BehindTriangle> behind_triangles;
 };
 
-// Two spheres: at most one patch (returns false when d >= range). n = (c_A − c_B)/|c_A − c_B|,
-// d = |c_A − c_B| − (R_A + R_B), point = (c_A + c_B)/2 + n (R_B − R_A)/2. Swapping A and B
-// negates the normal and keeps the point and distance, bit for bit; mirroring both inputs in a
-// coordinate plane mirrors the output bit for bit. Coincident centres: normal +z (degenerate).
-// Inline: the world calls it for every sphere pair of its Verlet list.
 // Most Verlet-list pairs are apart: the squared distance rejects them before the square root.
 // Beyond a reach 1e-12 larger than R_A + R_B + range, the square (within 3 eps of |Δ|²), the
 // root (within eps) and the sums (within eps of R_A + R_B) put d at or above the range by a
@@ -291,6 +286,11 @@ inline bool spheres_beyond_reach(const Vec3& centre_a, double radius_a, const Ve
   return dot(delta, delta) > reach * reach;
 }
 
+// Two spheres: at most one patch (returns false when d >= range). n = (c_A − c_B)/|c_A − c_B|,
+// d = |c_A − c_B| − (R_A + R_B), point = (c_A + c_B)/2 + n (R_B − R_A)/2. Swapping A and B
+// negates the normal and keeps the point and distance, bit for bit; mirroring both inputs in a
+// coordinate plane mirrors the output bit for bit. Coincident centres: normal +z (degenerate).
+// Inline: the world calls it for every sphere pair of its Verlet list.
 inline bool sphere_sphere(const Vec3& centre_a, double radius_a, const Vec3& centre_b,
                           double radius_b, double range, PatchGeometry& out) {
   // Every operation is componentwise or symmetric in A and B, so the results are exactly

@@ -157,6 +157,7 @@ struct Contact {
   Vec3 spring{};  // Cundall–Strack tangential displacement [m]
   // The normal and point in b's body frame: the patch's memory moves with b (a rotating drum
   // carries its contacts along), and is turned back into the world frame for the next step.
+  // Zero for two spheres, whose next patch needs no memory of this one's geometry.
   Vec3 local_normal{};
   Vec3 local_point{};
   Vec3 force_on_a{};        // normal + tangential [N]
