@@ -561,6 +561,9 @@ struct World::Impl {
   }
   StepStatus integrate();
 
+  bool two_spheres(const Candidate& c) const {
+    return kinds[c.a] == BodyKind::sphere && kinds[c.b] == BodyKind::sphere;
+  }
   // The patch of candidate k, two spheres, appended to ts.out: returns 1, or 0 when apart.
   std::uint32_t sphere_pair(std::uint32_t k, const Candidate& c, ThreadScratch& ts);
   // The patches of candidate k, a sphere (a) and a mesh, appended to ts.out: returns their count.
@@ -1212,7 +1215,6 @@ void World::Impl::keep_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cach
 }
 
 std::uint32_t World::Impl::sphere_pair(std::uint32_t k, const Candidate& c, ThreadScratch& ts) {
-  plane_normals[k] = Vec3{};
   const Vec3& pa = states[c.a].position;
   const Vec3& pb = states[c.b].position;
   const double eps = settings.contact_range;
@@ -1266,7 +1268,6 @@ inline NarrowPhaseParams World::Impl::pair_params(const Candidate& c) const {
 
 std::uint32_t World::Impl::sphere_mesh_pair(std::uint32_t k, const Candidate& c,
                                             ThreadScratch& ts) {
-  plane_normals[k] = Vec3{};
   const Vec3& centre = states[c.a].position;
   const double radius = radii[c.a];
   // The triangles of mesh b near the sphere: b's tree queried in b's body frame.
@@ -1311,7 +1312,6 @@ std::uint32_t World::Impl::sphere_mesh_pair(std::uint32_t k, const Candidate& c,
 void World::Impl::mesh_mesh_pair(std::uint32_t k, ThreadScratch& ts) {
   const Candidate c = candidates[k];
   const double eps = settings.contact_range;
-  plane_normals[k] = Vec3{};  // none unless separating_slabs finds one
   // Two meshes: the one with fewer triangles is scanned, the other's tree is queried. Every
   // triangle box grown by the margin lies in the scanned body's box grown by it (its triangles'
   // boxes lie in the body's box, and rounding the grown bounds is monotone), so when that box
@@ -1321,22 +1321,18 @@ void World::Impl::mesh_mesh_pair(std::uint32_t k, ThreadScratch& ts) {
   assert(kinds[c.a] == BodyKind::mesh && kinds[c.b] == BodyKind::mesh);
   const bool scan_a =
       mesh_world[c.a].triangle_boxes.size() <= mesh_world[c.b].triangle_boxes.size();
-  {
-    const MeshWorld& ws = mesh_world[scan_a ? c.a : c.b];
-    const MeshWorld& wt = mesh_world[scan_a ? c.b : c.a];
-    if (!overlaps(grown(ws.box, box_margin), wt.box)) {
-      ts.culled += ws.triangle_boxes.size() * wt.triangle_boxes.size();
-      return;
-    }
+  const BodyId scan = scan_a ? c.a : c.b, tree = scan_a ? c.b : c.a;
+  const MeshWorld& ws = mesh_world[scan];
+  const MeshWorld& wt = mesh_world[tree];
+  const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
+  if (!overlaps(grown(ws.box, box_margin), wt.box)) {
+    ts.culled += all_pairs;
+    return;
   }
   // The boxes meet.
   const std::int32_t first_previous = previous_patches(k, c, ts);
   ts.pair_out.clear();
   const NarrowPhaseParams params = pair_params(c);
-  const BodyId scan = scan_a ? c.a : c.b, tree = scan_a ? c.b : c.a;
-  const MeshWorld& ws = mesh_world[scan];
-  const MeshWorld& wt = mesh_world[tree];
-  const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
   const BodyFrame frame = to_body_frame(tree);
   const Mat3& rt = frame.rotation;
   const Vec3& tt = frame.shift;
@@ -1599,8 +1595,7 @@ void World::Impl::narrow_phase() {
   std::swap(plane_keys, previous_plane_keys);
   std::swap(plane_normals, previous_plane_normals);
   plane_keys.resize(candidates.size());
-  // Each zeroed by its pair's sphere_pair, sphere_mesh_pair or mesh_mesh_pair.
-  plane_normals.resize(candidates.size());
+  plane_normals.resize(candidates.size());  // each zeroed before its pair is taken, below
   for (std::size_t k = 0; k < candidates.size(); ++k) plane_keys[k] = pair_key(candidates[k]);
   // Each candidate's patches and its own entry of the last step: all three lists are sorted by
   // key, so one merge walk finds them all (a binary search per pair strode through the 200-byte
@@ -1659,9 +1654,10 @@ void World::Impl::narrow_phase() {
     while (pair_shares.next(t, begin, end)) {
       for (std::uint32_t k = begin; k < end; ++k) {
         const Candidate& c = candidates[k];
+        plane_normals[k] = Vec3{};  // none unless separating_slabs finds one (mesh pairs)
         // Two spheres (most pairs of a sphere flow): one patch at most, without the set-up that
         // mesh pairs need.
-        if (kinds[c.a] == BodyKind::sphere && kinds[c.b] == BodyKind::sphere) {
+        if (two_spheres(c)) {
           patch_offsets[static_cast<std::size_t>(k) + 1] = sphere_pair(k, c, ts);
           continue;
         }
@@ -1726,7 +1722,7 @@ void World::Impl::narrow_phase() {
         ct.reference_area = ct.area;
         // The memory in b's frame, which the next step's sphere_mesh_pair and mesh_mesh_pair
         // read; a sphere pair's patch reads none of it (sphere_pair), so its stays zero.
-        if (kinds[c.a] != BodyKind::sphere || kinds[c.b] != BodyKind::sphere) {
+        if (!two_spheres(c)) {
           const Quat to_b = conjugate(states[c.b].orientation);
           ct.local_normal = rotate(to_b, ct.normal);
           ct.local_point = rotate(to_b, ct.point - states[c.b].position);
