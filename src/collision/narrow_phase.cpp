@@ -599,7 +599,8 @@ void match_patches(std::span<const PatchGeometry> patches, std::span<const Previ
   }
 }
 
-void sorted_unique(std::vector<std::uint64_t>& keys) {
+template <class T>
+void sorted_unique(std::vector<T>& keys) {
   if (!std::is_sorted(keys.begin(), keys.end())) std::sort(keys.begin(), keys.end());
   keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
 }
@@ -788,8 +789,7 @@ void sphere_mesh(const Vec3& centre, double radius, const MeshView& mesh,
   if (std::adjacent_find(triangles.begin(), triangles.end(), std::greater_equal<>{}) !=
       triangles.end()) {
     s.triangles.assign(triangles.begin(), triangles.end());
-    std::sort(s.triangles.begin(), s.triangles.end());
-    s.triangles.erase(std::unique(s.triangles.begin(), s.triangles.end()), s.triangles.end());
+    sorted_unique(s.triangles);
     triangles = s.triangles;
   }
 
