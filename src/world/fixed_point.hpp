@@ -85,9 +85,10 @@ class FixedSum {
   }
   // 2^-28 <= |x| < 2^46: the last bit of x is worth at least 2^-80, so x 2^80 is an integer of
   // at most 53 bits, and nothing saturates.
+  static constexpr double grid_min = 0x1.0p-28;
   static bool on_grid(double x) {
     const double a = std::fabs(x);
-    return a >= 0x1.0p-28 && a < limit;
+    return a >= grid_min && a < limit;
   }
   double value() const {
     if (non_finite_) return std::numeric_limits<double>::quiet_NaN();
@@ -148,7 +149,7 @@ class ShortSum {
 
   void add(double x) {
     const double a = std::fabs(x);
-    exact_ &= (a < max_term) & ((a >= 0x1.0p-28) | (a == 0.0));
+    exact_ &= (a < max_term) & ((a >= FixedSum::grid_min) | (a == 0.0));
     ++terms_;
     const double s = hi_ + x;  // TwoSum (Knuth): s + e = hi + x exactly
     const double b = s - hi_;
