@@ -234,11 +234,16 @@ int main(int argc, char** argv) {
     t.rss = peak_rss_mib();
     return t;
   };
+  // A timing's per-step figures, as printed and as written to the CSV.
+  const double n = static_cast<double>(steps);
+  auto ms_per_step = [&](const Timing& t) { return 1e3 * t.wall / n; };
+  auto particle_steps_per_s = [&](const Timing& t) {
+    return static_cast<double>(particles) * n / t.wall;
+  };
   auto print = [&](int nt, const Timing& t, const char* note) {
-    const double n = static_cast<double>(steps);
     std::printf("%-28s %9zu %4d %3d %10.3f %12.4g %10.1f %10.4g %16s%s\n", label.c_str(), particles,
-                triangles, nt, 1e3 * t.wall / n, static_cast<double>(particles) * n / t.wall,
-                t.patches / n, t.pairs / n, t.hash.c_str(), note);
+                triangles, nt, ms_per_step(t), particle_steps_per_s(t), t.patches / n, t.pairs / n,
+                t.hash.c_str(), note);
     const StepProfile& prof = t.profile;
     const double per = 1e3 / n;
     std::printf(
@@ -272,11 +277,8 @@ int main(int argc, char** argv) {
     if (out)
       std::fprintf(out, "%s,%zu,%d,%d,%g,%ld,%.6g,%.4f,%.6g,%.1f,%.1f,%s,%.1f,%.1f\n",
                    label.c_str(), particles, triangles, threads[k], from, steps, best[k].dt,
-                   1e3 * best[k].wall / static_cast<double>(steps),
-                   static_cast<double>(particles) * static_cast<double>(steps) / best[k].wall,
-                   best[k].patches / static_cast<double>(steps),
-                   best[k].pairs / static_cast<double>(steps), best[k].hash.c_str(), best[k].heap,
-                   best[k].rss);
+                   ms_per_step(best[k]), particle_steps_per_s(best[k]), best[k].patches / n,
+                   best[k].pairs / n, best[k].hash.c_str(), best[k].heap, best[k].rss);
   }
   for (std::size_t k = 1; k < threads.size(); ++k)
     if (best[k].hash != best[0].hash)
