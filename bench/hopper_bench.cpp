@@ -203,7 +203,8 @@ int main(int argc, char** argv) {
               "ms/step", "p-steps/s", "patches", "tri pairs", "hash");
   // One timing: a world on nt threads, restored to the state, warmed up, `steps` steps timed.
   struct Timing {
-    double wall = 0, patches = 0, pairs = 0, candidates = 0, cached = 0, dt = 0, heap = 0, rss = 0;
+    double wall = 0, patches = 0, pairs = 0, candidates = 0, cached = 0, placed = 0, dt = 0,
+           heap = 0, rss = 0;
     std::string hash;
     StepProfile profile;
   };
@@ -225,6 +226,7 @@ int main(int argc, char** argv) {
       t.pairs += static_cast<double>(w.stats().triangle_pairs_tested);
       t.candidates += static_cast<double>(w.stats().candidate_pairs);
       t.cached += static_cast<double>(w.stats().cached_pairs);
+      t.placed += static_cast<double>(w.stats().placed_meshes);
     }
     t.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     t.profile = w.total_profile() - before;
@@ -248,9 +250,10 @@ int main(int argc, char** argv) {
     const double per = 1e3 / n;
     std::printf(
         "%-28s   stages [ms/step]: broad %.3f  narrow %.3f  update %.3f  forces %.3f  "
-        "integrate %.3f  (candidate pairs %.0f, mesh pairs from the pair cache %.0f)\n",
+        "integrate %.3f  (candidate pairs %.0f, mesh pairs from the pair cache %.0f, meshes "
+        "placed %.0f)\n",
         "", prof.broad_phase * per, prof.narrow_phase * per, prof.contact_update * per,
-        prof.forces * per, prof.integration * per, t.candidates / n, t.cached / n);
+        prof.forces * per, prof.integration * per, t.candidates / n, t.cached / n, t.placed / n);
     std::fflush(stdout);
   };
   // Round after round, each thread count in turn, and each one's fastest round kept: on a shared

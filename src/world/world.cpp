@@ -85,7 +85,17 @@ struct MeshWorld {
   Aabb box = empty_aabb();
   std::size_t vertex_begin = 0, box_begin = 0;  // the slots' offsets in the pools
   std::uint32_t obstacle = kNoObstacle;         // its ObstacleGeometry, for a mesh not free
+  std::uint32_t placement = kNoObstacle;        // its Placement, for a free mesh
   static constexpr std::uint32_t kNoObstacle = 0xffffffffu;
+};
+
+// A free mesh's pose when its world geometry was last made, and in a step whose broad phase left
+// the making to the narrow phase (World::Impl::lazy_vertices), a box that holds its box at the
+// step's pose: MeshWorld::box, made at that pose, carried along by the motion since (hold_box).
+struct Placement {
+  Vec3 position;
+  Quat orientation;
+  Aabb holding = empty_aabb();
 };
 
 // World to body frame of a mesh: p_body = rotation p + shift.
@@ -147,7 +157,8 @@ struct ThreadScratch {
   // highest (body a) or lowest (body b) n·(x − origin), by triangle id.
   std::vector<double> vertex_height, slab_a, slab_b;
   std::size_t tested = 0, culled = 0, cached = 0, cached_pairs = 0;
-  std::size_t boxed = 0;  // lazy meshes whose triangle boxes this thread made
+  std::size_t boxed = 0;   // lazy meshes whose triangle boxes this thread made
+  std::size_t placed = 0;  // lazy meshes whose world vertices this thread made
 };
 
 // A plane between two meshes: normal n from a towards b and, for every triangle, its extent
@@ -267,6 +278,7 @@ struct World::Impl {
   std::vector<Vec3> forces, torques;
   std::vector<MeshWorld> mesh_world;                // one per body (empty for spheres)
   std::vector<ObstacleGeometry> obstacle_geometry;  // by MeshWorld::obstacle
+  std::vector<Placement> placements;                // by MeshWorld::placement
   std::vector<Vec3> world_vertex_pool;
   std::vector<Aabb> world_box_pool;
   // The body-frame vertices and triangles of the free bodies' shapes (their principal meshes),
@@ -303,9 +315,10 @@ struct World::Impl {
   std::uint64_t active_version = 1;
   // The active_version at which broad_phase() made moving, particles and obstacles.
   std::uint64_t body_lists_version = 0;
-  // By body: 2 e + 2 when its triangle boxes were made in the step of broad phase number e, 2 e + 1
-  // while a thread makes them (need_triangle_boxes; lazy_boxes bodies only).
-  std::vector<std::uint64_t> box_step;
+  // By body: 2 e + 2 when its triangle boxes (box_step) or its world vertices (vertex_step) were
+  // made in the step of broad phase number e, 2 e + 1 while a thread makes them (once_this_step;
+  // lazy_boxes and lazy_vertices bodies only).
+  std::vector<std::uint64_t> box_step, vertex_step;
   std::uint64_t box_epoch = 0;
   // Scratch of narrow_phase: by candidate, its patch count, then (prefix sums) its first patch.
   std::vector<std::uint32_t> patch_offsets;
@@ -381,6 +394,41 @@ struct World::Impl {
     return settings.lazy_triangle_boxes && motions[id] == Motion::free &&
            shape_pools[body_shape[id]].every_vertex_used;
   }
+  // A free mesh whose world vertices and box wait until the narrow phase needs them
+  // (need_world_vertices); until then holding_box() stands in for its box.
+  bool lazy_vertices(BodyId id) const {
+    return settings.lazy_world_vertices && motions[id] == Motion::free;
+  }
+  // A box that holds mesh id's world box whether or not this step's is made yet.
+  const Aabb& holding_box(BodyId id) const {
+    const MeshWorld& w = mesh_world[id];
+    return lazy_vertices(id) ? placements[w.placement].holding : w.box;
+  }
+  // A lazy body's holding box for this step, from the box made at its last placement (x0, q0):
+  // a vertex R v + x is there at R0 v + x0, moved by x − x0 and by (R − R0) v, at most
+  // 2 |q − q0| |v| for the sign of q0 nearer q (reuse_pairs), |v| at most the bounding radius;
+  // and within the bounding sphere's box. Both padded by 1e-9 of the coordinates' size, far
+  // above the round-off of the vertices and of the boxes. In a free fall it stays as tight as
+  // the box itself.
+  void hold_box(BodyId id) {
+    const MeshWorld& w = mesh_world[id];
+    Placement& pl = placements[w.placement];
+    const BodyState& s = states[id];
+    const Quat& q = s.orientation;
+    const Quat& q0 = pl.orientation;
+    auto norm2 = [](double a, double b, double c, double d) {
+      return a * a + b * b + c * c + d * d;
+    };
+    const double minus = norm2(q.w - q0.w, q.x - q0.x, q.y - q0.y, q.z - q0.z);
+    const double plus = norm2(q.w + q0.w, q.x + q0.x, q.y + q0.y, q.z + q0.z);
+    const double r = radii[id];
+    const double pad = 1e-9 * (max_abs(s.position) + max_abs(pl.position) + r);
+    const Vec3 shift = s.position - pl.position;
+    const Aabb moved = grown(Aabb{w.box.min + shift, w.box.max + shift},
+                             2.0 * std::sqrt(std::min(minus, plus)) * r + pad);
+    const Aabb sphere = grown(sphere_bounds(s.position, r), pad);
+    pl.holding = {cwise_max(moved.min, sphere.min), cwise_min(moved.max, sphere.max)};
+  }
   // The mesh's triangles: a free body's from the pools (the same values as body_mesh(id)'s), an
   // obstacle's from its shape.
   std::span<const std::array<std::uint32_t, 3>> world_triangles(BodyId id) const {
@@ -412,6 +460,15 @@ struct World::Impl {
             : std::span<const Vec3>(body_mesh(id).vertices);
     const Mat3 r = to_matrix(states[id].orientation);
     const Vec3 x = states[id].position;
+    if (motions[id] == Motion::free) {
+      // Made here on the body's first update (adding it, serial).
+      if (w.placement == MeshWorld::kNoObstacle) {
+        w.placement = static_cast<std::uint32_t>(placements.size());
+        placements.emplace_back();
+      }
+      placements[w.placement].position = x;
+      placements[w.placement].orientation = states[id].orientation;
+    }
     // The vertices, and their box as they are made (scalars in registers, see below). Stored
     // coordinate by coordinate: a Vec3 made on the stack and copied was read back in 16 bytes
     // right after its 8-byte stores, a store-forwarding stall per vertex.
@@ -542,6 +599,11 @@ struct World::Impl {
 
   // ---- stages -----------------------------------------------------------------------------
   void broad_phase();
+  template <class F>
+  bool once_this_step(std::uint64_t& stamp_word, F&& make);
+  std::uint64_t ready_stamp() const { return 2 * box_epoch + 2; }  // of box_step, vertex_step
+  void need_world_vertices(BodyId id, ThreadScratch& ts);
+  [[gnu::noinline]] void make_world_vertices(BodyId id, ThreadScratch& ts);
   void need_triangle_boxes(BodyId id, ThreadScratch& ts);
   void narrow_phase();
   void contact_update();
@@ -876,6 +938,7 @@ void World::Impl::start() {
   world_box_pool.shrink_to_fit();
   principal_vertex_pool.shrink_to_fit();
   principal_triangle_pool.shrink_to_fit();
+  placements.shrink_to_fit();
   if (!states.empty()) point_mesh_world(0, static_cast<BodyId>(states.size() - 1));
   dt = settings.dt > 0 ? settings.dt : compute_auto_dt();
   double r_min = inf;
@@ -925,19 +988,29 @@ void World::Impl::broad_phase() {
   }
   const auto nm = static_cast<std::int64_t>(moving.size());
   // World geometry of moving meshes, each on the thread that integrates the body (whether the
-  // last step's pair stages ran in threads: this step's are decided after the broad phase).
-  std::size_t eager = 0;
-#pragma omp parallel for schedule(static) num_threads(nt) if (thread_moving()) reduction(+ : eager)
+  // last step's pair stages ran in threads: this step's are decided after the broad phase); a
+  // free mesh's waits for the narrow phase (lazy_vertices).
+  std::size_t placed = 0, boxed = 0;
+#pragma omp parallel for schedule(static) num_threads(nt) if (thread_moving()) \
+    reduction(+ : placed, boxed)
   for (std::int64_t kk = 0; kk < nm; ++kk) {
     const BodyId i = moving[static_cast<std::size_t>(kk)];
     if (kinds[i] != BodyKind::mesh) continue;
+    if (lazy_vertices(i)) {
+      hold_box(i);
+      continue;
+    }
     const bool boxes = !lazy_boxes(i);
     update_mesh_world(i, boxes);
-    eager += boxes;
+    ++placed;
+    boxed += boxes;
   }
-  stats.boxed_meshes = eager;  // the narrow phase adds the lazy ones it boxes
+  // The narrow phase adds the lazy ones it places and boxes.
+  stats.placed_meshes = placed;
+  stats.boxed_meshes = boxed;
   ++box_epoch;
   box_step.resize(states.size(), 0);
+  vertex_step.resize(states.size(), 0);
   // A removed particle stays in the broad phase's list where it was removed (its state no longer
   // changes), so that a removal does not force a rebuild of the Verlet list, which it did while
   // the 10.8k hopper spills (a rebuild every 3 steps, 1.6 ms per step); its pairs are skipped
@@ -1053,26 +1126,55 @@ void World::Impl::broad_phase() {
   stats.candidate_pairs = candidates.size();
 }
 
-// A free mesh's triangle boxes, made the first time in this step that the narrow phase needs them
-// (the threads may ask for one body at once: the first makes them, the others wait). Most mesh
-// pairs of the Verlet list are apart by their boxes, and a particle in a hopper away from the
-// walls meets no triangle of the funnel's tree, so in free fall or a loose packing most bodies'
-// triangle boxes are never read: they were half of the instructions of the 10.8k hopper's step
-// at 0.1 s. The boxes of a body whose box_step is not this step's are stale; nothing reads them.
-void World::Impl::need_triangle_boxes(BodyId id, ThreadScratch& ts) {
-  if (!lazy_boxes(id)) return;  // made with the vertices
-  std::atomic_ref<std::uint64_t> stamp(box_step[id]);
-  const std::uint64_t busy = 2 * box_epoch + 1, ready = 2 * box_epoch + 2;
+// make() run once in this step for a body's stamp (box_step or vertex_step): the threads may ask
+// for one body at once; the first makes it, the others wait. True for the thread that made it.
+template <class F>
+bool World::Impl::once_this_step(std::uint64_t& stamp_word, F&& make) {
+  std::atomic_ref<std::uint64_t> stamp(stamp_word);
+  const std::uint64_t busy = 2 * box_epoch + 1, ready = ready_stamp();
   std::uint64_t seen = stamp.load(std::memory_order_acquire);
-  if (seen == ready) return;
+  if (seen == ready) return false;
   if (seen != busy && stamp.compare_exchange_strong(seen, busy, std::memory_order_acquire)) {
-    update_triangle_boxes(id);
-    ++ts.boxed;
+    make();
     stamp.store(ready, std::memory_order_release);
-    return;
+    return true;
   }
   while (stamp.load(std::memory_order_acquire) != ready) {
   }
+  return false;
+}
+
+// A free mesh's world vertices and box, made the first time in this step that the narrow phase
+// needs them (with its triangle boxes unless those may wait too). In a free fall or a loose
+// packing most Verlet-list pairs of meshes are apart by the boxes that hold theirs (hold_box),
+// so most bodies' vertices are never read: their making was 31 % of the instructions of the
+// 10.8k hopper's step at 0.1 s. The vertices and box of a body whose vertex_step is not this
+// step's are stale; nothing reads them.
+inline void World::Impl::need_world_vertices(BodyId id, ThreadScratch& ts) {
+  if (!lazy_vertices(id)) return;  // made in the broad phase
+  // Most calls find them made (a body is in several pairs): that test inline, the making out of
+  // line.
+  if (std::atomic_ref<std::uint64_t>(vertex_step[id]).load(std::memory_order_acquire) ==
+      ready_stamp())
+    return;
+  make_world_vertices(id, ts);
+}
+void World::Impl::make_world_vertices(BodyId id, ThreadScratch& ts) {
+  if (once_this_step(vertex_step[id], [&] { update_mesh_world(id, !lazy_boxes(id)); })) {
+    ++ts.placed;
+    ts.boxed += !lazy_boxes(id);
+  }
+}
+
+// A free mesh's triangle boxes, made the first time in this step that the narrow phase needs them
+// (after its vertices). Most mesh pairs of the Verlet list are apart by their boxes, and a
+// particle in a hopper away from the walls meets no triangle of the funnel's tree, so in free
+// fall or a loose packing most bodies' triangle boxes are never read: they were half of the
+// instructions of the 10.8k hopper's step at 0.1 s. The boxes of a body whose box_step is not
+// this step's are stale; nothing reads them.
+void World::Impl::need_triangle_boxes(BodyId id, ThreadScratch& ts) {
+  if (!lazy_boxes(id)) return;  // made with the vertices
+  if (once_this_step(box_step[id], [&] { update_triangle_boxes(id); })) ++ts.boxed;
 }
 
 // =============================================================================================
@@ -1272,8 +1374,7 @@ std::uint32_t World::Impl::sphere_mesh_pair(std::uint32_t k, const Candidate& c,
   const double radius = radii[c.a];
   // The triangles of mesh b near the sphere: b's tree queried in b's body frame.
   const Aabb box = grown(sphere_bounds(centre, radius), box_margin);
-  need_triangle_boxes(c.b, ts);
-  const MeshWorld& mw = mesh_world[c.b];
+  const MeshWorld& mw = mesh_world[c.b];  // a fixed mesh's made with it, a free one's below
   const BodyFrame frame = to_body_frame(c.b);
   const Mat3& rt = frame.rotation;
   std::size_t kept = 0;  // the near triangles: the first `kept` of ts.triangles
@@ -1294,6 +1395,10 @@ std::uint32_t World::Impl::sphere_mesh_pair(std::uint32_t k, const Candidate& c,
   } else {
     ts.triangles.clear();
     body_bvh(c.b).query(transformed(box, rt, frame.shift), ts.triangles);
+    if (!ts.triangles.empty()) {
+      need_world_vertices(c.b, ts);
+      need_triangle_boxes(c.b, ts);
+    }
     // Keep those whose world box really overlaps (the local box is conservative).
     for (std::uint32_t t : ts.triangles)
       if (overlaps(mw.triangle_boxes[t], box)) ts.triangles[kept++] = t;
@@ -1317,7 +1422,8 @@ void World::Impl::mesh_mesh_pair(std::uint32_t k, ThreadScratch& ts) {
   // boxes lie in the body's box, and rounding the grown bounds is monotone), so when that box
   // misses the tree body's box there is no candidate and no patch: most Verlet-list pairs, so
   // this test comes before anything else is read. It needs no triangle box: those are read only
-  // after need_triangle_boxes.
+  // after need_triangle_boxes. Boxes that hold the bodies' boxes (holding_box) meet whenever the
+  // boxes do (growing and the overlap test are monotone): a pair they drop, the boxes drop.
   assert(kinds[c.a] == BodyKind::mesh && kinds[c.b] == BodyKind::mesh);
   const bool scan_a =
       mesh_world[c.a].triangle_boxes.size() <= mesh_world[c.b].triangle_boxes.size();
@@ -1325,6 +1431,14 @@ void World::Impl::mesh_mesh_pair(std::uint32_t k, ThreadScratch& ts) {
   const MeshWorld& ws = mesh_world[scan];
   const MeshWorld& wt = mesh_world[tree];
   const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
+  // First by the boxes that hold them (a free mesh's own is not made yet): in a free fall most
+  // pairs are apart by those already.
+  if (!overlaps(grown(holding_box(scan), box_margin), holding_box(tree))) {
+    ts.culled += all_pairs;
+    return;
+  }
+  need_world_vertices(scan, ts);
+  need_world_vertices(tree, ts);
   if (!overlaps(grown(ws.box, box_margin), wt.box)) {
     ts.culled += all_pairs;
     return;
@@ -1583,7 +1697,7 @@ void World::Impl::narrow_phase() {
   std::swap(contact_keys, previous_contact_keys);
   for (ThreadScratch& ts : scratch) {
     ts.out.clear();
-    ts.tested = ts.culled = ts.cached = ts.cached_pairs = ts.boxed = 0;
+    ts.tested = ts.culled = ts.cached = ts.cached_pairs = ts.boxed = ts.placed = 0;
     std::swap(ts.pair_pool, ts.previous_pair_pool);
     ts.pair_pool.clear();
     std::swap(ts.cache_pool, ts.previous_cache_pool);
@@ -1683,6 +1797,7 @@ void World::Impl::narrow_phase() {
     stats.cached_queries += ts.cached;
     stats.cached_pairs += ts.cached_pairs;
     stats.boxed_meshes += ts.boxed;
+    stats.placed_meshes += ts.placed;
   }
   // Gather in candidate order: a candidate's patches start at the sum of the counts of the
   // candidates before it, so each thread writes the patches it found straight to their place

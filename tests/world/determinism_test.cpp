@@ -302,17 +302,19 @@ TEST(Determinism, PairCacheChangesNoContact) {
   }
 }
 
-// Lazy triangle boxes (a free mesh's world triangle boxes made only in a step whose narrow phase
-// reads them) change nothing: spheres and granulates thrown about in the SPEC §6 funnel, closed
-// by a floor, evolve bit for bit the same with and without them, with the floor moved by hand
-// under the pile, a kinematic plate sweeping through it, and one granulate whose shape has a
-// vertex that no triangle uses (its box must still be its triangles' union: made eagerly).
-TEST(Determinism, LazyTriangleBoxesChangeNoContact) {
-  auto scene = [](bool lazy) {
+// Lazy world geometry (a free mesh's world vertices and box, and its triangle boxes, made only in
+// a step whose narrow phase reads them) changes nothing: spheres and granulates thrown about in
+// the SPEC §6 funnel, closed by a floor, evolve bit for bit the same with both lazy, with only the
+// vertices lazy and with neither, with the floor moved by hand under the pile, a kinematic plate
+// sweeping through it, and one granulate whose shape has a vertex that no triangle uses (its box
+// must still be its triangles' union: its triangle boxes are made with its vertices).
+TEST(Determinism, LazyWorldGeometryChangesNoContact) {
+  auto scene = [](bool lazy_vertices, bool lazy_boxes) {
     WorldSettings s;
     s.threads = 1;
     s.dt = 1e-5;
-    s.lazy_triangle_boxes = lazy;
+    s.lazy_world_vertices = lazy_vertices;
+    s.lazy_triangle_boxes = lazy_boxes;
     s.energy_blowup_factor = 0;  // the plate does work
     World w = test::funnel_world(s, test::subdivided(value(make_hopper(HopperParams{})), 1), 4);
     Random rng(91);
@@ -337,30 +339,95 @@ TEST(Determinism, LazyTriangleBoxesChangeNoContact) {
     EXPECT_TRUE(w.add_mesh(*box, plate).has_value());
     return w;
   };
-  World lazy = scene(true), eager = scene(false);
+  World lazy = scene(true, true), boxes = scene(true, false), eager = scene(false, false);
   constexpr int kSteps = 20000;  // 0.2 s: the bodies fall, bounce and pile up on the floor
-  std::size_t boxed_lazy = 0, boxed_eager = 0, contacts = 0;
+  std::size_t boxed_lazy = 0, placed_lazy = 0, boxed_boxes = 0, placed_boxes = 0;
+  std::size_t boxed_eager = 0, placed_eager = 0, contacts = 0;
   for (int i = 0; i < kSteps; ++i) {
     ASSERT_TRUE(lazy.step().ok());
+    ASSERT_TRUE(boxes.step().ok());
     ASSERT_TRUE(eager.step().ok());
     boxed_lazy += lazy.stats().boxed_meshes;
+    placed_lazy += lazy.stats().placed_meshes;
+    boxed_boxes += boxes.stats().boxed_meshes;
+    placed_boxes += boxes.stats().placed_meshes;
     boxed_eager += eager.stats().boxed_meshes;
+    placed_eager += eager.stats().placed_meshes;
     for (const Contact& c : lazy.contacts()) contacts += c.a > 2 && c.b > 2;
-    if (i % 100 == 99) ASSERT_EQ(lazy.state_hash(), eager.state_hash()) << "after step " << i + 1;
+    if (i % 100 == 99) {
+      ASSERT_EQ(lazy.state_hash(), eager.state_hash()) << "after step " << i + 1;
+      ASSERT_EQ(boxes.state_hash(), eager.state_hash()) << "after step " << i + 1;
+    }
     if (i == 12000)  // the floor slid under the pile by hand
-      for (World* w : {&lazy, &eager}) {
+      for (World* w : {&lazy, &boxes, &eager}) {
         BodyState st = w->state(1);
         st.position.x += 0.01;
         w->set_state(1, st);
       }
   }
   // Eagerly every moving mesh (the granulates, the odd one and the plate) every step; lazily
-  // fewer, as much of the time many granulates are clear of everything (46 % here).
-  EXPECT_EQ(boxed_eager, kSteps * (36u + 1u + 1u));
+  // fewer, as much of the time many granulates are clear of everything (46 % of the triangle
+  // boxes here). Their vertices are made nearly as often (98 %): a granulate anywhere in the
+  // funnel's box is in a pair with it, whose search reads them (LazyWorldVerticesHoldTheirBoxes
+  // has bodies apart from everything). A mesh's triangle boxes are made after its vertices, and
+  // when only the vertices are lazy, with them.
+  EXPECT_EQ(placed_eager, kSteps * (36u + 1u + 1u));
+  EXPECT_EQ(boxed_eager, placed_eager);
+  EXPECT_LT(placed_lazy, placed_eager);
+  EXPECT_EQ(placed_boxes, placed_lazy);
+  EXPECT_EQ(boxed_boxes, placed_boxes);
   EXPECT_LT(boxed_lazy, boxed_eager * 3 / 5);
+  EXPECT_LE(boxed_lazy, placed_lazy);
   EXPECT_GT(boxed_lazy, static_cast<std::size_t>(kSteps) * 2);  // the odd one and the plate
   // Particle–particle contacts form and break throughout (8762 contact-steps here).
   EXPECT_GT(contacts, 5000u);
+}
+
+// A free mesh's world vertices wait for the narrow phase, and the box that stands in for its box
+// until then (the box it had when its vertices were last made, carried along by the motion since,
+// within its bounding sphere's box) holds it: 27 granulates spinning at 300 rad/s fall apart from
+// everything, with none of them placed, until their columns close in on each other and they land
+// on a floor, bit for bit as with the vertices made every step.
+TEST(Determinism, LazyWorldVerticesHoldTheirBoxes) {
+  auto scene = [](bool lazy) {
+    WorldSettings s;
+    s.threads = 1;
+    s.dt = 1e-5;
+    s.lazy_world_vertices = lazy;
+    s.domain = {{-0.2, -0.2, -0.1}, {0.2, 0.2, 0.2}};
+    World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
+    add_floor(w, 0.2);
+    Random rng(17);
+    for (int iz = 0; iz < 3; ++iz)
+      for (int iy = 0; iy < 3; ++iy)
+        for (int ix = 0; ix < 3; ++ix) {
+          // 14 mm apart, 4 mm between bounding spheres: the outer columns close in at 0.05 m/s.
+          BodyDesc d;
+          d.position = {(ix - 1) * 0.014, (iy - 1) * 0.014, 0.03 + iz * 0.014};
+          d.velocity = {-(ix - 1) * 0.05, -(iy - 1) * 0.05, 0.0};
+          d.angular_velocity = rng.unit_vector() * 300.0;
+          auto mesh = make_granulate({.radius = 0.005, .triangles = 20, .seed = rng.next_u64()});
+          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
+          EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
+        }
+    return w;
+  };
+  World lazy = scene(true), eager = scene(false);
+  constexpr int kSteps = 10000;  // 0.1 s: they meet from ~0.02 s on and land at ~0.06 s
+  std::size_t placed_early = 0, placed = 0, contacts = 0;
+  for (int i = 0; i < kSteps; ++i) {
+    ASSERT_TRUE(lazy.step().ok());
+    ASSERT_TRUE(eager.step().ok());
+    ASSERT_EQ(eager.stats().placed_meshes, 27u);
+    if (i < 1000) placed_early += lazy.stats().placed_meshes;  // the gaps are still > 3 mm
+    placed += lazy.stats().placed_meshes;
+    contacts += lazy.contacts().size();
+    if (i % 50 == 49) ASSERT_EQ(lazy.state_hash(), eager.state_hash()) << "after step " << i + 1;
+  }
+  EXPECT_EQ(placed_early, 0u);
+  EXPECT_GT(placed, 0u);
+  EXPECT_LT(placed, 27u * kSteps / 2);
+  EXPECT_GT(contacts, 1000u);  // the granulates touch each other and the floor
 }
 
 // The triangle cache (a sphere's candidate triangles of a fixed mesh kept between steps) gives

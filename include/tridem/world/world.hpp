@@ -73,6 +73,11 @@ struct WorldSettings {
   // its box then comes from its vertices. Same results either way
   // (tests/world/determinism_test.cpp).
   bool lazy_triangle_boxes = true;
+  // Broad phase: make a free mesh's world vertices and box only in a step where the narrow phase
+  // reads them (the mesh is in a pair with a sphere near its triangles, or with a body whose box
+  // meets its bounding sphere's box); in free fall or a loose packing most are never read. Same
+  // results either way (tests/world/determinism_test.cpp).
+  bool lazy_world_vertices = true;
 };
 
 // A particle or an obstacle to add.
@@ -134,6 +139,7 @@ struct StepStats {
   std::size_t cached_queries = 0;  // sphere–fixed-mesh pairs answered from the triangle cache
   std::size_t cached_pairs = 0;    // mesh pairs answered from the pair cache
   std::size_t boxed_meshes = 0;    // moving meshes whose triangle boxes were made this step
+  std::size_t placed_meshes = 0;   // moving meshes whose world vertices were made this step
   std::size_t punch_through = 0;   // patches deeper than ε (real surfaces overlap)
   double max_penetration = 0.0;    // max δ over patches [m]
   std::vector<BodyId> removed;     // bodies that left the domain in this step
