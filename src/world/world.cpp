@@ -602,6 +602,7 @@ struct World::Impl {
   template <class F>
   bool once_this_step(std::uint64_t& stamp_word, F&& make);
   std::uint64_t ready_stamp() const { return 2 * box_epoch + 2; }  // of box_step, vertex_step
+  bool world_vertices_made(BodyId id);
   void need_world_vertices(BodyId id, ThreadScratch& ts);
   [[gnu::noinline]] void make_world_vertices(BodyId id, ThreadScratch& ts);
   void need_triangle_boxes(BodyId id, ThreadScratch& ts);
@@ -633,6 +634,7 @@ struct World::Impl {
   // Candidate k, two meshes: its triangle pairs left pending for finish_mesh_pairs (none when
   // it has no patch).
   void mesh_mesh_pair(std::uint32_t k, ThreadScratch& ts);
+  [[gnu::noinline]] void mesh_pair_search(std::uint32_t k, bool scan_a, ThreadScratch& ts);
   // The last step's patches of candidate k, carried to the world frame into ts.previous: returns
   // the index of the first in previous_contacts.
   std::int32_t previous_patches(std::uint32_t k, const Candidate& c, ThreadScratch& ts) const;
@@ -1150,14 +1152,15 @@ bool World::Impl::once_this_step(std::uint64_t& stamp_word, F&& make) {
 // so most bodies' vertices are never read: their making was 31 % of the instructions of the
 // 10.8k hopper's step at 0.1 s. The vertices and box of a body whose vertex_step is not this
 // step's are stale; nothing reads them.
+inline bool World::Impl::world_vertices_made(BodyId id) {
+  return !lazy_vertices(id) ||  // made in the broad phase
+         std::atomic_ref<std::uint64_t>(vertex_step[id]).load(std::memory_order_acquire) ==
+             ready_stamp();
+}
 inline void World::Impl::need_world_vertices(BodyId id, ThreadScratch& ts) {
-  if (!lazy_vertices(id)) return;  // made in the broad phase
   // Most calls find them made (a body is in several pairs): that test inline, the making out of
   // line.
-  if (std::atomic_ref<std::uint64_t>(vertex_step[id]).load(std::memory_order_acquire) ==
-      ready_stamp())
-    return;
-  make_world_vertices(id, ts);
+  if (!world_vertices_made(id)) make_world_vertices(id, ts);
 }
 void World::Impl::make_world_vertices(BodyId id, ThreadScratch& ts) {
   if (once_this_step(vertex_step[id], [&] { update_mesh_world(id, !lazy_boxes(id)); })) {
@@ -1416,7 +1419,6 @@ std::uint32_t World::Impl::sphere_mesh_pair(std::uint32_t k, const Candidate& c,
 
 void World::Impl::mesh_mesh_pair(std::uint32_t k, ThreadScratch& ts) {
   const Candidate c = candidates[k];
-  const double eps = settings.contact_range;
   // Two meshes: the one with fewer triangles is scanned, the other's tree is queried. Every
   // triangle box grown by the margin lies in the scanned body's box grown by it (its triangles'
   // boxes lie in the body's box, and rounding the grown bounds is monotone), so when that box
@@ -1443,7 +1445,20 @@ void World::Impl::mesh_mesh_pair(std::uint32_t k, ThreadScratch& ts) {
     ts.culled += all_pairs;
     return;
   }
-  // The boxes meet.
+  mesh_pair_search(k, scan_a, ts);
+}
+
+// Two meshes whose boxes meet (mesh_mesh_pair, scanning a or b): their candidate triangle pairs
+// and the kernel's batch. Out of line: as part of mesh_mesh_pair, with the box tests before it,
+// the compiler no longer inlined its push_back and sorts (+2.5 % of the granulate hopper's
+// instructions); apart, it has the code it had.
+void World::Impl::mesh_pair_search(std::uint32_t k, bool scan_a, ThreadScratch& ts) {
+  const Candidate c = candidates[k];
+  const double eps = settings.contact_range;
+  const BodyId scan = scan_a ? c.a : c.b, tree = scan_a ? c.b : c.a;
+  const MeshWorld& ws = mesh_world[scan];
+  const MeshWorld& wt = mesh_world[tree];
+  const std::size_t all_pairs = ws.triangle_boxes.size() * wt.triangle_boxes.size();
   const std::int32_t first_previous = previous_patches(k, c, ts);
   ts.pair_out.clear();
   const NarrowPhaseParams params = pair_params(c);
