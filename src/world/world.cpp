@@ -602,7 +602,6 @@ struct World::Impl {
   template <class F>
   bool once_this_step(std::uint64_t& stamp_word, F&& make);
   std::uint64_t ready_stamp() const { return 2 * box_epoch + 2; }  // of box_step, vertex_step
-  bool world_vertices_made(BodyId id);
   void need_world_vertices(BodyId id, ThreadScratch& ts);
   [[gnu::noinline]] void make_world_vertices(BodyId id, ThreadScratch& ts);
   void need_triangle_boxes(BodyId id, ThreadScratch& ts);
@@ -1152,15 +1151,13 @@ bool World::Impl::once_this_step(std::uint64_t& stamp_word, F&& make) {
 // so most bodies' vertices are never read: their making was 31 % of the instructions of the
 // 10.8k hopper's step at 0.1 s. The vertices and box of a body whose vertex_step is not this
 // step's are stale; nothing reads them.
-inline bool World::Impl::world_vertices_made(BodyId id) {
-  return !lazy_vertices(id) ||  // made in the broad phase
-         std::atomic_ref<std::uint64_t>(vertex_step[id]).load(std::memory_order_acquire) ==
-             ready_stamp();
-}
 inline void World::Impl::need_world_vertices(BodyId id, ThreadScratch& ts) {
+  if (!lazy_vertices(id)) return;  // made in the broad phase
   // Most calls find them made (a body is in several pairs): that test inline, the making out of
   // line.
-  if (!world_vertices_made(id)) make_world_vertices(id, ts);
+  if (std::atomic_ref<std::uint64_t>(vertex_step[id]).load(std::memory_order_acquire) !=
+      ready_stamp())
+    make_world_vertices(id, ts);
 }
 void World::Impl::make_world_vertices(BodyId id, ThreadScratch& ts) {
   if (once_this_step(vertex_step[id], [&] { update_mesh_world(id, !lazy_boxes(id)); })) {
@@ -1377,7 +1374,8 @@ std::uint32_t World::Impl::sphere_mesh_pair(std::uint32_t k, const Candidate& c,
   const double radius = radii[c.a];
   // The triangles of mesh b near the sphere: b's tree queried in b's body frame.
   const Aabb box = grown(sphere_bounds(centre, radius), box_margin);
-  const MeshWorld& mw = mesh_world[c.b];  // a fixed mesh's made with it, a free one's below
+  const MeshWorld& mw =
+      mesh_world[c.b];  // an obstacle's made in the broad phase, a free one's below
   const BodyFrame frame = to_body_frame(c.b);
   const Mat3& rt = frame.rotation;
   std::size_t kept = 0;  // the near triangles: the first `kept` of ts.triangles

@@ -74,8 +74,8 @@ struct WorldSettings {
   // (tests/world/determinism_test.cpp).
   bool lazy_triangle_boxes = true;
   // Broad phase: make a free mesh's world vertices and box only in a step where the narrow phase
-  // reads them (the mesh is in a pair with a sphere near its triangles, or with a body whose box
-  // meets its bounding sphere's box); in free fall or a loose packing most are never read. Same
+  // reads them (a sphere's query of the mesh's tree hits a triangle, or a mesh pair's boxes that
+  // hold the two bodies' boxes meet); in free fall or a loose packing most are never read. Same
   // results either way (tests/world/determinism_test.cpp).
   bool lazy_world_vertices = true;
 };
