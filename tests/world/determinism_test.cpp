@@ -430,6 +430,49 @@ TEST(Determinism, LazyWorldVerticesHoldTheirBoxes) {
   EXPECT_GT(contacts, 1000u);  // the granulates touch each other and the floor
 }
 
+// The lazy world vertices on two threads: 512 granulates (the narrow phase's pairs go to the
+// threads from 512 bodies) thrown at each other over a floor, where both threads ask for the
+// same bodies' vertices in the same step, give the bits of one thread and place the same bodies.
+TEST(Determinism, LazyWorldVerticesOnTwoThreads) {
+  auto scene = [](int threads) {
+    WorldSettings s;
+    s.threads = threads;
+    s.dt = 1e-5;
+    s.domain = {{-0.2, -0.2, -0.1}, {0.2, 0.2, 0.3}};
+    World w = test::make_world(s, test::material(1e4, 0.2, 0.4, 0.05));
+    add_floor(w, 0.3);
+    Random rng(29);
+    for (int iz = 0; iz < 8; ++iz)
+      for (int iy = 0; iy < 8; ++iy)
+        for (int ix = 0; ix < 8; ++ix) {
+          BodyDesc d;
+          d.position = {(ix - 3.5) * 0.012, (iy - 3.5) * 0.012, 0.01 + iz * 0.012};
+          d.velocity = rng.unit_vector() * 1.0;
+          d.angular_velocity = rng.unit_vector() * 50.0;
+          auto mesh = make_granulate({.radius = 0.005, .triangles = 10, .seed = rng.next_u64()});
+          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
+          EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
+        }
+    return w;
+  };
+  World one = scene(1), two = scene(2);
+  std::size_t placed = 0, contacts = 0;
+  for (int i = 0; i < 1500; ++i) {
+    ASSERT_TRUE(one.step().ok());
+    ASSERT_TRUE(two.step().ok());
+    ASSERT_EQ(one.stats().placed_meshes, two.stats().placed_meshes) << "step " << i + 1;
+    ASSERT_GE(two.stats().candidate_pairs, 64u);  // the pairs go to the threads
+    placed += two.stats().placed_meshes;
+    contacts += two.contacts().size();
+    if (i % 100 == 99) ASSERT_EQ(one.state_hash(), two.state_hash()) << "after step " << i + 1;
+  }
+  // Some are apart from everything at times (446 000 of the 768 000 placed here), and they
+  // collide throughout (13 592 contact-steps).
+  EXPECT_GT(placed, 0u);
+  EXPECT_LT(placed, 512u * 1500u);
+  EXPECT_GT(contacts, 10000u);
+}
+
 // The triangle cache (a sphere's candidate triangles of a fixed mesh kept between steps) gives
 // the tree's own answer: spheres thrown about in the SPEC §6 funnel, closed by a floor, evolve
 // bit for bit the same with and without it, and most queries are answered from it.
