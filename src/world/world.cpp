@@ -89,6 +89,15 @@ struct MeshWorld {
   static constexpr std::uint32_t kNoObstacle = 0xffffffffu;
 };
 
+// How far the rotation from q0 to q moves a point at most `radius` from the centre: by at most
+// 2 |q − q0| radius for the sign of q0 nearer q (q v q* − q0 v q0* = d v q* + q0 v d* with
+// d = q − q0, each term of norm |d| |v| for unit quaternions). reuse_pairs and hold_box.
+double turn_reach(const Quat& q, const Quat& q0, double radius) {
+  const double minus = norm(Quat{q.w - q0.w, q.x - q0.x, q.y - q0.y, q.z - q0.z});
+  const double plus = norm(Quat{q.w + q0.w, q.x + q0.x, q.y + q0.y, q.z + q0.z});
+  return 2.0 * std::min(minus, plus) * radius;
+}
+
 // A free mesh's pose when its world geometry was last made, and in a step whose broad phase left
 // the making to the narrow phase (World::Impl::lazy_vertices), a box that holds its box at the
 // step's pose: MeshWorld::box, made at that pose, carried along by the motion since (hold_box).
@@ -406,26 +415,18 @@ struct World::Impl {
   }
   // A lazy body's holding box for this step, from the box made at its last placement (x0, q0):
   // a vertex R v + x is there at R0 v + x0, moved by x − x0 and by (R − R0) v, at most
-  // 2 |q − q0| |v| for the sign of q0 nearer q (reuse_pairs), |v| at most the bounding radius;
-  // and within the bounding sphere's box. Both padded by 1e-9 of the coordinates' size, far
-  // above the round-off of the vertices and of the boxes. In a free fall it stays as tight as
-  // the box itself.
+  // turn_reach of the bounding radius; and within the bounding sphere's box. Both padded by 1e-9
+  // of the coordinates' size, far above the round-off of the vertices and of the boxes. In a
+  // free fall it stays as tight as the box itself.
   void hold_box(BodyId id) {
     const MeshWorld& w = mesh_world[id];
     Placement& pl = placements[w.placement];
     const BodyState& s = states[id];
-    const Quat& q = s.orientation;
-    const Quat& q0 = pl.orientation;
-    auto norm2 = [](double a, double b, double c, double d) {
-      return a * a + b * b + c * c + d * d;
-    };
-    const double minus = norm2(q.w - q0.w, q.x - q0.x, q.y - q0.y, q.z - q0.z);
-    const double plus = norm2(q.w + q0.w, q.x + q0.x, q.y + q0.y, q.z + q0.z);
     const double r = radii[id];
     const double pad = 1e-9 * (max_abs(s.position) + max_abs(pl.position) + r);
     const Vec3 shift = s.position - pl.position;
     const Aabb moved = grown(Aabb{w.box.min + shift, w.box.max + shift},
-                             2.0 * std::sqrt(std::min(minus, plus)) * r + pad);
+                             turn_reach(s.orientation, pl.orientation, r) + pad);
     const Aabb sphere = grown(sphere_bounds(s.position, r), pad);
     pl.holding = {cwise_max(moved.min, sphere.min), cwise_min(moved.max, sphere.max)};
   }
@@ -1282,10 +1283,7 @@ bool World::Impl::reuse_pairs(std::uint32_t k, ThreadScratch& ts, PairCache& cur
   const PairCache& prev = previous_pair_cache[pk];
   const Candidate c = candidates[k];
   auto turn = [&](BodyId id, const Quat& q0) {
-    const Quat& q = states[id].orientation;
-    const double minus = norm(Quat{q.w - q0.w, q.x - q0.x, q.y - q0.y, q.z - q0.z});
-    const double plus = norm(Quat{q.w + q0.w, q.x + q0.x, q.y + q0.y, q.z + q0.z});
-    return 2.0 * std::min(minus, plus) * radii[id];
+    return turn_reach(states[id].orientation, q0, radii[id]);
   };
   const Vec3& pa = states[c.a].position;
   const Vec3& pb = states[c.b].position;
