@@ -34,9 +34,7 @@ World busy_scene(int threads) {
         d.velocity = rng.unit_vector() * 1.0;
         d.angular_velocity = rng.unit_vector() * 20.0;
         if (n % 9 == 0) {
-          auto mesh = make_granulate({.radius = 0.0048, .triangles = 20, .seed = rng.next_u64()});
-          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
-          EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
+          test::add_granulate(w, d, 0.0048, 20, rng.next_u64());
         } else {
           EXPECT_TRUE(w.add_sphere(rng.uniform(0.004, 0.0049), d).has_value());
         }
@@ -160,10 +158,7 @@ TEST(Determinism, SeparatingPlanesChangeNoContact) {
           d.velocity = rng.unit_vector() * 2.0;
           d.angular_velocity = rng.unit_vector() * 20.0;
           const int triangles = (ix + iy + iz) % 2 == 0 ? 10 : 20;
-          auto mesh =
-              make_granulate({.radius = 0.0052, .triangles = triangles, .seed = rng.next_u64()});
-          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
-          EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
+          test::add_granulate(w, d, 0.0052, triangles, rng.next_u64());
         }
     return w;
   };
@@ -406,9 +401,7 @@ TEST(Determinism, LazyWorldVerticesHoldTheirBoxes) {
           d.position = {(ix - 1) * 0.014, (iy - 1) * 0.014, 0.03 + iz * 0.014};
           d.velocity = {-(ix - 1) * 0.05, -(iy - 1) * 0.05, 0.0};
           d.angular_velocity = rng.unit_vector() * 300.0;
-          auto mesh = make_granulate({.radius = 0.005, .triangles = 20, .seed = rng.next_u64()});
-          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
-          EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
+          test::add_granulate(w, d, 0.005, 20, rng.next_u64());
         }
     return w;
   };
@@ -449,9 +442,7 @@ TEST(Determinism, LazyWorldVerticesOnTwoThreads) {
           d.position = {(ix - 3.5) * 0.012, (iy - 3.5) * 0.012, 0.01 + iz * 0.012};
           d.velocity = rng.unit_vector() * 1.0;
           d.angular_velocity = rng.unit_vector() * 50.0;
-          auto mesh = make_granulate({.radius = 0.005, .triangles = 10, .seed = rng.next_u64()});
-          auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
-          EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
+          test::add_granulate(w, d, 0.005, 10, rng.next_u64());
         }
     return w;
   };

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "tridem/tridem.hpp"
@@ -95,6 +96,17 @@ inline BodyId add_cube(World& w, double edge, const Vec3& centre, int divisions 
   return *id;
 }
 
+// A free granulate of its own shape (make_granulate with that radius, triangle count and seed),
+// placed, moving and turned as d says.
+inline void add_granulate(World& w, const BodyDesc& d, double radius, int triangles,
+                          std::uint64_t seed) {
+  auto mesh = make_granulate({.radius = radius, .triangles = triangles, .seed = seed});
+  auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
+  ASSERT_TRUE(shape.has_value()) << shape.error().message;
+  auto id = w.add_mesh(*shape, d);
+  EXPECT_TRUE(id.has_value()) << (id ? "" : id.error().message);
+}
+
 inline BodyId add_sphere(World& w, double r, const Vec3& centre, const Vec3& velocity = {0, 0, 0},
                          const Vec3& omega = {0, 0, 0}) {
   BodyDesc d;
@@ -140,10 +152,7 @@ void add_funnel_lattice(World& w, Random& rng, int layers, double speed, double 
           EXPECT_TRUE(w.add_sphere(0.005, d).has_value());
           continue;
         }
-        auto mesh = make_granulate({.radius = 0.0052, .triangles = n, .seed = rng.next_u64()});
-        auto shape = w.add_mesh_shape(value(std::move(mesh)), "granulate");
-        ASSERT_TRUE(shape.has_value());
-        EXPECT_TRUE(w.add_mesh(*shape, d).has_value());
+        add_granulate(w, d, 0.0052, n, rng.next_u64());
       }
 }
 
