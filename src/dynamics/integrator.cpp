@@ -3,6 +3,7 @@
 #include "tridem/dynamics/integrator.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cassert>
 #include <cmath>
 #include <cstdio>
@@ -146,8 +147,11 @@ template <class T>
 // dependent operations (five sub-rotations in a row) also overlap, where one body at a time left
 // the core waiting on each result.
 
+// GCC's vector extension: the operators below are its lane-by-lane IEEE operations, packed
+// in whatever registers the target has (two SSE2 registers, or one AVX register).
+typedef double LaneVector __attribute__((vector_size(kFreeBodyLanes * sizeof(double))));
 struct Lanes {
-  double v[kFreeBodyLanes];
+  LaneVector v;
 };
 template <class F>
 [[gnu::always_inline]] inline Lanes lanewise(F&& f) {
@@ -156,35 +160,23 @@ template <class F>
   return r;
 }
 [[gnu::always_inline]] inline Lanes operator+(const Lanes& a, const Lanes& b) {
-  return lanewise([&](int i) { return a.v[i] + b.v[i]; });
+  return {a.v + b.v};
 }
 [[gnu::always_inline]] inline Lanes operator-(const Lanes& a, const Lanes& b) {
-  return lanewise([&](int i) { return a.v[i] - b.v[i]; });
+  return {a.v - b.v};
 }
 [[gnu::always_inline]] inline Lanes operator*(const Lanes& a, const Lanes& b) {
-  return lanewise([&](int i) { return a.v[i] * b.v[i]; });
+  return {a.v * b.v};
 }
 [[gnu::always_inline]] inline Lanes operator/(const Lanes& a, const Lanes& b) {
-  return lanewise([&](int i) { return a.v[i] / b.v[i]; });
+  return {a.v / b.v};
 }
-[[gnu::always_inline]] inline Lanes operator*(const Lanes& a, double s) {
-  return lanewise([&](int i) { return a.v[i] * s; });
-}
-[[gnu::always_inline]] inline Lanes operator*(double s, const Lanes& a) {
-  return lanewise([&](int i) { return s * a.v[i]; });
-}
-[[gnu::always_inline]] inline Lanes operator+(double s, const Lanes& a) {
-  return lanewise([&](int i) { return s + a.v[i]; });
-}
-[[gnu::always_inline]] inline Lanes operator-(double s, const Lanes& a) {
-  return lanewise([&](int i) { return s - a.v[i]; });
-}
-[[gnu::always_inline]] inline Lanes operator-(const Lanes& a, double s) {
-  return lanewise([&](int i) { return a.v[i] - s; });
-}
-[[gnu::always_inline]] inline Lanes operator-(const Lanes& a) {
-  return lanewise([&](int i) { return -a.v[i]; });
-}
+[[gnu::always_inline]] inline Lanes operator*(const Lanes& a, double s) { return {a.v * s}; }
+[[gnu::always_inline]] inline Lanes operator*(double s, const Lanes& a) { return {s * a.v}; }
+[[gnu::always_inline]] inline Lanes operator+(double s, const Lanes& a) { return {s + a.v}; }
+[[gnu::always_inline]] inline Lanes operator-(double s, const Lanes& a) { return {s - a.v}; }
+[[gnu::always_inline]] inline Lanes operator-(const Lanes& a, double s) { return {a.v - s}; }
+[[gnu::always_inline]] inline Lanes operator-(const Lanes& a) { return {-a.v}; }
 
 struct Vec3Lanes {
   Lanes x, y, z;
@@ -292,7 +284,8 @@ template <class Get>
 // The rotation of integrate_free for kFreeBodyLanes bodies that are not isotropic (their
 // translation is integrate_free's, body by body), and kinetic_energy after it into `kinetic`
 // unless that is null.
-void rotate_free_lanes(std::span<const FreeBody> b, double dt, double* kinetic) {
+[[gnu::always_inline]] inline void rotate_free_lanes(std::span<const FreeBody> b, double dt,
+                                                     double* kinetic) {
   QuatLanes q = orientations(b);
   const Vec3Lanes omega = angular_velocities(b);
   const Vec3Lanes torque = torques(b);
@@ -331,7 +324,8 @@ void rotate_free_lanes(std::span<const FreeBody> b, double dt, double* kinetic) 
 
 // The rotation of integrate_free for kFreeBodyLanes isotropic bodies (spheres), and
 // kinetic_energy after it into `kinetic` unless that is null.
-void rotate_isotropic_lanes(std::span<const FreeBody> b, double dt, double* kinetic) {
+[[gnu::always_inline]] inline void rotate_isotropic_lanes(std::span<const FreeBody> b, double dt,
+                                                          double* kinetic) {
   const QuatLanes q = orientations(b);
   const Vec3Lanes omega = angular_velocities(b);
   const Vec3Lanes torque = torques(b);
@@ -357,7 +351,66 @@ void rotate_isotropic_lanes(std::span<const FreeBody> b, double dt, double* kine
   for (int i = 0; i < kFreeBodyLanes; ++i) kinetic[i] = e.v[i];
 }
 
+// The lanes' rotations compiled for each instruction set: the same source, so the same
+// operations on every lane in the same order (-ffp-contract=off: no fused multiply-adds), and
+// the same bits. kFreeBodyLanes = 8 fills two AVX2 registers per operation (four SSE2 ones):
+// two independent chains of the five dependent sub-rotations, where one register's chain left
+// the core waiting on its results.
+using RotateLanes = void (*)(std::span<const FreeBody>, bool isotropic, double dt, double*);
+void rotate_lanes_baseline(std::span<const FreeBody> b, bool isotropic, double dt,
+                           double* kinetic) {
+  if (isotropic)
+    rotate_isotropic_lanes(b, dt, kinetic);
+  else
+    rotate_free_lanes(b, dt, kinetic);
+}
+#if defined(__x86_64__)
+#define TRIDEM_ROTATION_AVX2 1
+[[gnu::target("avx2")]] void rotate_lanes_avx2(std::span<const FreeBody> b, bool isotropic,
+                                               double dt, double* kinetic) {
+  if (isotropic)
+    rotate_isotropic_lanes(b, dt, kinetic);
+  else
+    rotate_free_lanes(b, dt, kinetic);
+}
+#endif
+
+std::atomic<RotationCode>& active_code() {
+  static std::atomic<RotationCode> code{
+      rotation_code_available(RotationCode::avx2) ? RotationCode::avx2 : RotationCode::baseline};
+  return code;
+}
+
+RotateLanes rotate_lanes() {
+#ifdef TRIDEM_ROTATION_AVX2
+  if (active_code().load(std::memory_order_relaxed) == RotationCode::avx2) return rotate_lanes_avx2;
+#endif
+  return rotate_lanes_baseline;
+}
+
 }  // namespace
+
+bool rotation_code_available(RotationCode code) {
+  switch (code) {
+    case RotationCode::baseline:
+      return true;
+    case RotationCode::avx2:
+#ifdef TRIDEM_ROTATION_AVX2
+      return __builtin_cpu_supports("avx2");
+#else
+      return false;
+#endif
+  }
+  return false;
+}
+
+RotationCode active_rotation_code() { return active_code().load(std::memory_order_relaxed); }
+
+bool set_rotation_code(RotationCode code) {
+  if (!rotation_code_available(code)) return false;
+  active_code().store(code, std::memory_order_relaxed);
+  return true;
+}
 
 bool BodyInertia::valid(double mass, const Vec3& principal_moments) {
   const Vec3& i = principal_moments;
@@ -465,6 +518,7 @@ void integrate_free_batch(std::span<const FreeBody> bodies, const Vec3& gravity,
   };
   Group turning, spheres;
   double lane_kinetic[kFreeBodyLanes];
+  const RotateLanes rotate = rotate_lanes();
   for (std::size_t k = 0; k < bodies.size(); ++k) {
     const FreeBody& b = bodies[k];
     translate_free(*b.state, *b.inertia, *b.force, gravity, dt);
@@ -473,10 +527,7 @@ void integrate_free_batch(std::span<const FreeBody> bodies, const Vec3& gravity,
     g.body[g.n] = b;
     g.place[g.n++] = k;
     if (g.n < kFreeBodyLanes) continue;
-    if (isotropic)
-      rotate_isotropic_lanes(g.body, dt, energies ? lane_kinetic : nullptr);
-    else
-      rotate_free_lanes(g.body, dt, energies ? lane_kinetic : nullptr);
+    rotate(std::span<const FreeBody>(g.body), isotropic, dt, energies ? lane_kinetic : nullptr);
     if (energies)
       for (std::size_t i = 0; i < g.n; ++i) kinetic[g.place[i]] = lane_kinetic[i];
     g.n = 0;

@@ -497,14 +497,18 @@ TEST(TorqueFree, IntermediateAxisFlipsOthersAreStable) {
 
 // ---------------------------------------------------------------------------------------------
 // integrate_free_batch is integrate_free on each body, bit for bit, with kinetic_energy after
-// it: for batches of every length up to 13 (whole groups of lanes and tails), bodies of three
-// inertias mixed with spheres (each kind has its own lanes), and each lane's special cases — no
-// spin (a tiny angle, sin −0 = −0, a sphere's identity turn), a sub-rotation beyond the
+// it, with its rotations compiled for each instruction set the CPU has (RotationCode): for
+// batches of every length up to 2 kFreeBodyLanes + 5 (whole groups of lanes and tails), bodies of
+// three inertias mixed with spheres (each kind has its own lanes), and each lane's special cases —
+// no spin (a tiny angle, sin −0 = −0, a sphere's identity turn), a sub-rotation beyond the
 // polynomials' range (libm), an orientation far enough from unit for renormalized's first
 // branch, a NaN torque. A lane that
 // took another lane's input, the rotations' order changed, or any of those cases handled on the
 // lanes differently from integrate_free fails it.
-TEST(FreeBatch, GivesIntegrateFreesBitsForEveryBodyAndItsKineticEnergy) {
+void expect_integrate_frees_bits(RotationCode code) {
+  SCOPED_TRACE(code == RotationCode::avx2 ? "AVX2 rotations" : "baseline rotations");
+  ASSERT_TRUE(set_rotation_code(code));
+  ASSERT_EQ(active_rotation_code(), code);
   Random rng(11);
   const double dt = 1e-5;
   const Vec3 g{0.0, 0.0, -9.81};
@@ -523,7 +527,7 @@ TEST(FreeBatch, GivesIntegrateFreesBitsForEveryBodyAndItsKineticEnergy) {
         return false;
     return true;
   };
-  for (std::size_t n = 0; n <= 13; ++n) {
+  for (std::size_t n = 0; n <= 2 * kFreeBodyLanes + 5; ++n) {
     for (int trial = 0; trial < 20; ++trial) {
       std::vector<BodyState> one(n), many(n);
       std::vector<const BodyInertia*> m(n);
@@ -577,12 +581,26 @@ TEST(FreeBatch, GivesIntegrateFreesBitsForEveryBodyAndItsKineticEnergy) {
   BodyState a, b;
   a.angular_velocity = b.angular_velocity = {10.0, -20.0, 30.0};
   const Vec3 f{0.0, 0.0, 0.0}, t{1e-7, 0.0, 0.0};
-  std::vector<BodyState> four(4, a);
+  // A full group of lanes and one body after it.
+  std::vector<BodyState> group(kFreeBodyLanes + 1, a);
   std::vector<FreeBody> bodies;
-  for (BodyState& s : four) bodies.push_back({&s, &inertias[0], &f, &t});
+  for (BodyState& s : group) bodies.push_back({&s, &inertias[0], &f, &t});
   integrate_free_batch(bodies, g, dt);
   integrate_free(b, inertias[0], f, t, g, dt);
-  for (const BodyState& s : four) EXPECT_TRUE(same(s, b));
+  for (const BodyState& s : group) EXPECT_TRUE(same(s, b));
+}
+
+TEST(FreeBatch, GivesIntegrateFreesBitsForEveryBodyAndItsKineticEnergy) {
+  const RotationCode start = active_rotation_code();
+  // The default is the best the CPU has.
+  EXPECT_EQ(start, rotation_code_available(RotationCode::avx2) ? RotationCode::avx2
+                                                               : RotationCode::baseline);
+  expect_integrate_frees_bits(RotationCode::baseline);
+  if (rotation_code_available(RotationCode::avx2))
+    expect_integrate_frees_bits(RotationCode::avx2);
+  else
+    EXPECT_FALSE(set_rotation_code(RotationCode::avx2));
+  EXPECT_TRUE(set_rotation_code(start));
 }
 
 TEST(Kinematic, ReturnsAfterAFullTurnAndMovesLinearly) {

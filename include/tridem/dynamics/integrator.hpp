@@ -42,6 +42,7 @@
 // sphere path one.
 #pragma once
 
+#include <cstdint>
 #include <span>
 
 #include "tridem/dynamics/rigid_body.hpp"
@@ -62,7 +63,7 @@ struct FreeBody {
   const Vec3* force;
   const Vec3* torque;
 };
-inline constexpr int kFreeBodyLanes = 4;
+inline constexpr int kFreeBodyLanes = 8;
 
 // integrate_free on each of `bodies`, with the same bits, for a loop over many bodies: the
 // rotations are made kFreeBodyLanes bodies at a time, those of isotropic bodies (spheres) and
@@ -71,6 +72,15 @@ inline constexpr int kFreeBodyLanes = 4;
 // kinetic_energy after the step, the same bits, from the lanes.
 void integrate_free_batch(std::span<const FreeBody> bodies, const Vec3& gravity, double dt,
                           std::span<double> kinetic = {});
+
+// The instruction set of integrate_free_batch's packed rotations: the build's baseline (SSE2
+// for a portable x86-64 build), or AVX2, the default where the CPU has it. The same operations
+// on every lane either way, so the same bits (tested); set_rotation_code is for the tests and
+// benchmarks that compare them, and returns false (changing nothing) for a code the CPU lacks.
+enum class RotationCode : std::uint8_t { baseline, avx2 };
+bool rotation_code_available(RotationCode code);
+RotationCode active_rotation_code();
+bool set_rotation_code(RotationCode code);
 
 // Prescribed motion of a kinematic obstacle with constant velocity and angular velocity:
 // x ← x + v dt, q ← q_ω(|ω| dt) ⊗ q, the exact rotation by the angle |ω| dt about the world axis
