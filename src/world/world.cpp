@@ -356,6 +356,13 @@ struct World::Impl {
   std::vector<std::uint8_t> body_check;
   std::vector<double> body_kinetic, body_energy;
   std::vector<double> contact_energy;
+  // Per thread of integrate(), what it found in its share of the bodies: whether any was not
+  // fine (non-finite, or outside the domain), and the sum of their kinetic energies in id order.
+  struct IntegrateShare {
+    double kinetic = 0.0;
+    bool trouble = false;
+  };
+  std::vector<IntegrateShare> integrate_shares;
 
   double dt = 0.0;
   double time = 0.0;
@@ -2065,7 +2072,8 @@ StepStatus World::Impl::integrate() {
   // The free bodies of a share go to integrate_free_batch kBatch at a time (the same bits as one
   // by one), and are checked after it: a non-finite state, or outside the domain (removed below).
   const std::size_t nm = moving.size();
-  auto integrate_share = [&](std::size_t lo, std::size_t hi) {
+  auto integrate_share = [&](std::size_t lo, std::size_t hi, IntegrateShare& out) {
+    out = IntegrateShare{};
     constexpr std::size_t kBatch = 4 * kFreeBodyLanes;
     FreeBody batch[kBatch];
     BodyId ids[kBatch];
@@ -2086,6 +2094,8 @@ StepStatus World::Impl::integrate() {
           body_check[i] = kOutside;
         else
           body_check[i] = kFine;
+        out.trouble = out.trouble || body_check[i] != kFine;
+        out.kinetic += kinetic[k];
       }
       n = 0;
     };
@@ -2099,26 +2109,47 @@ StepStatus World::Impl::integrate() {
     }
     flush();
   };
+  std::size_t shares = 1;
+  integrate_shares.resize(std::max(integrate_shares.size(), static_cast<std::size_t>(nt)));
   if (thread_moving() && nt > 1) {
 #pragma omp parallel num_threads(nt)
     {
-      const StaticShare share = static_share(nm, static_cast<std::size_t>(omp_get_thread_num()),
-                                             static_cast<std::size_t>(omp_get_num_threads()));
-      integrate_share(share.begin, share.end);
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const auto team = static_cast<std::size_t>(omp_get_num_threads());
+#pragma omp single nowait
+      shares = team;
+      const StaticShare share = static_share(nm, t, team);
+      integrate_share(share.begin, share.end, integrate_shares[t]);
     }
   } else {
-    integrate_share(0, nm);
+    integrate_share(0, nm, integrate_shares[0]);
   }
   ++steps;
   time = static_cast<double>(steps) * dt;
 
-  // In id order: the first non-finite body names the trouble, leavers are deactivated and
-  // listed, and the kinetic energy is summed (the bits of one serial loop).
+  // A serial pass over the bodies (0.26 M instructions per step of the 10.8k hopper, on one
+  // core while the other waited) is needed only when a share found trouble, or to compare the
+  // kinetic energy with the blow-up bound when the shares' sums cannot decide. Those sums of
+  // n >= 0 terms (in another order than id order) and the serial sum each lie within
+  // γ = (n − 1) u / (1 − (n − 1) u) of the exact sum, u = 2^-53, so an estimate below the bound
+  // by a relative 4 n u leaves the serial sum below it too: the same decision.
+  bool trouble = false;
+  double kinetic_estimate = 0.0;
+  for (std::size_t t = 0; t < shares; ++t) {
+    trouble = trouble || integrate_shares[t].trouble;
+    kinetic_estimate += integrate_shares[t].kinetic;
+  }
+  const double blowup = settings.energy_blowup_factor * energy_reference;
+  const double band = 4.0 * static_cast<double>(nm + 1) * 0x1.0p-53;
+  const bool undecided =
+      settings.energy_blowup_factor > 0 && !(kinetic_estimate < blowup * (1.0 - band));
   StepStatus status;
   status.step = steps;
   stats.removed.clear();
   double ke = 0.0;
-  for (std::size_t i = 0; i < states.size(); ++i) {
+  // In id order: the first non-finite body names the trouble, leavers are deactivated and
+  // listed, and the kinetic energy is summed (the bits of one serial loop).
+  for (std::size_t i = 0; (trouble || undecided) && i < states.size(); ++i) {
     if (!active[i] || motions[i] != Motion::free) continue;
     if (body_check[i] == kNonFinite) {
       if (status.ok()) {
@@ -2151,7 +2182,7 @@ StepStatus World::Impl::integrate() {
       break;
     }
   }
-  if (status.ok() && settings.energy_blowup_factor > 0 &&
+  if (status.ok() && settings.energy_blowup_factor > 0 && (trouble || undecided) &&
       ke > settings.energy_blowup_factor * energy_reference) {
     std::size_t worst = 0;
     double worst_ke = -1.0;

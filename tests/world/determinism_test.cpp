@@ -2,6 +2,8 @@
 // scene stays mirror-symmetric.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <omp.h>
 
 #include <cmath>
@@ -128,6 +130,41 @@ TEST(Determinism, CrowdedSceneSameBitsEnergyAndRemovals) {
   EXPECT_GT(on_plates[0], 0u);
   EXPECT_GT(on_plates[1], 0u);
   EXPECT_EQ(one.state_hash(), two.state_hash());
+}
+
+// Two bodies of the crowd go non-finite, one in each thread's share of the integration: on one
+// and two threads the step names the lowest id, and a body outside the domain with a non-finite
+// state is reported, not removed. A body of the second share alone that leaves is removed.
+TEST(Determinism, CrowdedSceneFindsTroubleInEitherShare) {
+  for (const int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    World w = crowded_scene(threads);
+    ASSERT_TRUE(w.step().ok());
+    const BodyId early = 40, late = 2400, outside = 20;
+    for (const BodyId i : {late, early}) {
+      BodyState st = w.state(i);
+      st.angular_velocity.y = std::nan("");
+      w.set_state(i, st);
+    }
+    BodyState st = w.state(outside);
+    st.position.x = 1.0;  // beyond the domain's x = 0.061
+    st.velocity.z = std::numeric_limits<double>::infinity();
+    w.set_state(outside, st);
+    const StepStatus status = w.step();
+    EXPECT_EQ(status.code, StepCode::non_finite);
+    EXPECT_EQ(status.body, outside);
+    EXPECT_TRUE(w.active(outside));
+    EXPECT_TRUE(std::isnan(w.dissipated_energy()));
+    // Only a body of the second thread's share leaves: it is found and removed.
+    World v = crowded_scene(threads);
+    ASSERT_TRUE(v.step().ok());
+    BodyState sv = v.state(late);
+    sv.position.x = 1.0;
+    v.set_state(late, sv);
+    EXPECT_TRUE(v.step().ok());
+    EXPECT_EQ(v.stats().removed, std::vector<BodyId>{late});
+    EXPECT_FALSE(v.active(late));
+  }
 }
 
 // The separating-plane cull (GJK between convex meshes) only drops triangle pairs out of range:
