@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <numbers>
+#include <numeric>
 #include <span>
 
 #include <fmt/core.h>
@@ -1734,7 +1735,25 @@ void World::Impl::narrow_phase() {
   // contacts and was repeated for the last step's planes and triangle caches).
   previous_range.resize(candidates.size());
   previous_candidate.resize(candidates.size());
-  {
+  // The same pairs as last step (the Verlet list held and no particle crossed an obstacle's
+  // box: most steps): pair k was pair k, and every last contact's key is a pair's, so the walk
+  // needs no search (the general walk below was 0.4 M instructions per step of the 10.8k
+  // hopper, on one core while the other waited). The same ranges as the general walk's; should
+  // a contact's key not be met (no contact is made but from a pair), the general walk runs.
+  const auto same_pairs = [&] {
+    if (plane_keys != previous_plane_keys) return false;
+    std::iota(previous_candidate.begin(), previous_candidate.end(), std::uint32_t{0});
+    const std::size_t np = previous_contact_keys.size();
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      std::size_t e = j;
+      while (e < np && previous_contact_keys[e] == plane_keys[k]) ++e;
+      previous_range[k] = {static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(e)};
+      j = e;
+    }
+    return j == np;
+  };
+  if (!same_pairs()) {
     std::size_t j = 0, q = 0;
     for (std::size_t k = 0; k < candidates.size(); ++k) {
       const std::uint64_t kk = plane_keys[k];
