@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -13,6 +14,9 @@
 
 #include <fmt/core.h>
 #include <omp.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "fixed_point.hpp"
 #include "tridem/collision/aabb.hpp"
@@ -308,6 +312,7 @@ struct World::Impl {
   // of them in the lower ids) left the first thread 40 % fewer bodies than the second.
   std::vector<BodyId> moving;
   std::vector<Vec3> particle_centres;
+  std::vector<double> particle_axes[3];  // the centres' x, y and z apart (packed box tests)
   std::vector<double> particle_radii;
   std::unique_ptr<BroadPhase> broad;
   std::vector<Candidate> candidates;
@@ -1038,6 +1043,7 @@ void World::Impl::broad_phase() {
     body_lists_version = active_version;
   }
   particle_centres.resize(particles.size());
+  for (std::vector<double>& v : particle_axes) v.resize(particles.size());
   particle_radii.resize(particles.size());
   const auto np = static_cast<std::int64_t>(particles.size());
   // In the threads (static, like the per-body loops), so that the states stay with the core that
@@ -1046,7 +1052,11 @@ void World::Impl::broad_phase() {
 #pragma omp parallel for schedule(static) num_threads(nt) if (particles.size() >= kParallelItems)
   for (std::int64_t kk = 0; kk < np; ++kk) {
     const auto k = static_cast<std::size_t>(kk);
-    particle_centres[k] = states[particles[k]].position;
+    const Vec3& c = states[particles[k]].position;
+    particle_centres[k] = c;
+    particle_axes[0][k] = c.x;
+    particle_axes[1][k] = c.y;
+    particle_axes[2][k] = c.z;
     particle_radii[k] = radii[particles[k]];
   }
   broad->set_threads(nt);
@@ -1085,14 +1095,46 @@ void World::Impl::broad_phase() {
   // centres it gathered above) into its own list, and the lists are joined obstacle by obstacle
   // and thread by thread: the order of the serial loop.
   const double reach = box_margin;
+  // Every particle's box against an obstacle's box: overlaps(ob, sphere_bounds(c, r)), the same
+  // comparisons, two particles at a time in SSE2 registers (the centres' axes apart) into a mask
+  // of 64 particles whose set bits are then taken. With a branch per comparison it was 6 % of
+  // the peers' sphere step.
   auto obstacle_pairs = [&](std::size_t lo, std::size_t hi, std::vector<Candidate>& out,
                             std::vector<std::size_t>* ends) {
+    const double* x = particle_axes[0].data();
+    const double* y = particle_axes[1].data();
+    const double* z = particle_axes[2].data();
+    const double* r = particle_radii.data();
     for (BodyId o : obstacles) {
       const Aabb ob = grown(body_box(o), reach);
-      for (std::size_t k = lo; k < hi; ++k) {
-        if (active[particles[k]] &&
-            overlaps(ob, sphere_bounds(particle_centres[k], particle_radii[k])))
-          out.push_back(oriented(particles[k], o));
+      for (std::size_t b = lo; b < hi; b += 64) {
+        const std::size_t end = std::min(b + 64, hi);
+        std::uint64_t mask = 0;
+        std::size_t k = b;
+#ifdef __SSE2__
+        const __m128d lox = _mm_set1_pd(ob.min.x), hix = _mm_set1_pd(ob.max.x);
+        const __m128d loy = _mm_set1_pd(ob.min.y), hiy = _mm_set1_pd(ob.max.y);
+        const __m128d loz = _mm_set1_pd(ob.min.z), hiz = _mm_set1_pd(ob.max.z);
+        for (; k + 2 <= end; k += 2) {
+          const __m128d rv = _mm_loadu_pd(r + k);
+          const __m128d xv = _mm_loadu_pd(x + k), yv = _mm_loadu_pd(y + k),
+                        zv = _mm_loadu_pd(z + k);
+          __m128d h = _mm_and_pd(_mm_cmple_pd(lox, _mm_add_pd(xv, rv)),
+                                 _mm_cmple_pd(_mm_sub_pd(xv, rv), hix));
+          h = _mm_and_pd(h, _mm_and_pd(_mm_cmple_pd(loy, _mm_add_pd(yv, rv)),
+                                       _mm_cmple_pd(_mm_sub_pd(yv, rv), hiy)));
+          h = _mm_and_pd(h, _mm_and_pd(_mm_cmple_pd(loz, _mm_add_pd(zv, rv)),
+                                       _mm_cmple_pd(_mm_sub_pd(zv, rv), hiz)));
+          mask |= static_cast<std::uint64_t>(_mm_movemask_pd(h)) << (k - b);
+        }
+#endif
+        for (; k < end; ++k)
+          if (overlaps(ob, sphere_bounds({x[k], y[k], z[k]}, r[k])))
+            mask |= std::uint64_t{1} << (k - b);
+        for (; mask != 0; mask &= mask - 1) {
+          const std::size_t j = b + static_cast<std::size_t>(std::countr_zero(mask));
+          if (active[particles[j]]) out.push_back(oriented(particles[j], o));
+        }
       }
       if (ends) ends->push_back(out.size());
     }

@@ -324,6 +324,76 @@ TEST(World, ContactSearchMatchesABruteForceOracle) {
   EXPECT_GT(p.total(), 0.0);
 }
 
+// Spheres against obstacles of three shapes, placed off the axes (so that a bound of one axis
+// used for another changes the answer): every sphere within ε of an obstacle's triangles has a
+// contact with it after the first step, and no other has one. 701 spheres, above the size from
+// which the obstacles' box tests run in threads, and odd (a last one without a partner in the
+// packed test); on one and two threads.
+TEST(World, SpheresAgainstObstaclesMatchABruteForceOracle) {
+  for (const int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    WorldSettings s;
+    s.threads = threads;
+    s.gravity = {0, 0, 0};
+    s.dt = 1e-9;  // the step barely moves anything: the contacts are those of the start
+    s.penetration_limit = 1.0;
+    World w = test::make_world(s);
+    const struct {
+      Vec3 size, centre;
+    } boxes[3] = {{{0.02, 0.05, 0.03}, {0.031, -0.012, 0.018}},
+                  {{0.06, 0.012, 0.02}, {-0.024, 0.043, -0.011}},
+                  {{0.015, 0.015, 0.07}, {-0.05, -0.047, 0.004}}};
+    std::vector<BodyId> obstacles;
+    for (const auto& b : boxes) {
+      TriangleMesh m = value(make_box(b.size, 2));
+      scale_and_translate(m, 1.0, b.centre);
+      obstacles.push_back(test::add_obstacle(w, m, "box"));
+    }
+    const double eps = s.contact_range;
+    Random rng(17);
+    std::set<std::pair<BodyId, BodyId>> expected;
+    while (w.body_count() < obstacles.size() + 700) {
+      // Around one of the boxes, within 8 mm of its faces.
+      const auto& around = boxes[w.body_count() % 3];
+      const Vec3 reach = 0.5 * around.size + Vec3{0.008, 0.008, 0.008};
+      const Vec3 c =
+          around.centre + Vec3{rng.uniform(-reach.x, reach.x), rng.uniform(-reach.y, reach.y),
+                               rng.uniform(-reach.z, reach.z)};
+      const double r = rng.uniform(0.002, 0.005);
+      // The gap to each obstacle: to its nearest triangle, from outside it (a centre inside a
+      // box is not drawn), away from ε by more than the rounding of the search's bounds.
+      bool ok = true;
+      std::vector<BodyId> near;
+      for (std::size_t o = 0; o < obstacles.size(); ++o) {
+        const Vec3 h = 0.5 * boxes[o].size, q = c - boxes[o].centre;
+        if (std::abs(q.x) < h.x && std::abs(q.y) < h.y && std::abs(q.z) < h.z) ok = false;
+        double d = 1e9;
+        for (const Triangle& t : test::world_triangles(w, obstacles[o]))
+          d = std::min(d, distance(closest_point_on_triangle(c, t), c) - r);
+        if (std::abs(d - eps) < 1e-9) ok = false;
+        if (d < eps) near.push_back(obstacles[o]);
+      }
+      if (!ok) continue;
+      BodyDesc d;
+      d.position = c;
+      const BodyId id = *w.add_sphere(r, d);
+      for (const BodyId o : near) expected.insert(std::minmax(o, id));
+    }
+    // The last one (the packed test's odd one out on one thread) half sunk into the first
+    // box's +x face.
+    BodyDesc last;
+    last.position = boxes[0].centre + Vec3{0.5 * boxes[0].size.x + 0.001, 0.0, 0.0};
+    expected.insert({obstacles[0], *w.add_sphere(0.002, last)});
+    (void)w.step();  // spheres may overlap each other deeply: the status is not the point
+    std::set<std::pair<BodyId, BodyId>> found;
+    for (const Contact& c : w.contacts())
+      if (w.motion(c.a) == Motion::fixed || w.motion(c.b) == Motion::fixed)
+        found.insert(std::minmax(c.a, c.b));
+    EXPECT_GT(expected.size(), 200u) << expected.size();
+    EXPECT_EQ(found, expected);
+  }
+}
+
 TEST(World, LargeMeshesAgainstAFineObstacleMatchABruteForceOracle) {
   // Icospheres of 320 triangles at random gaps from the inner walls of the SPEC §6 funnel cut
   // into 16 384 triangles, and from each other: pairs of large meshes, whose candidate pairs come
