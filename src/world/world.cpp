@@ -326,6 +326,10 @@ struct World::Impl {
   // while the list's rebuild count and active_version are the ones recorded here.
   std::vector<Candidate> particle_candidates;
   std::uint64_t particle_candidates_rebuild = 0, particle_candidates_version = 0;
+  // Bumped when particle_candidates is made; the candidates are the merge of the particle
+  // candidates of merged_epoch and of merged_obstacle_candidates (0: none made yet).
+  std::uint64_t particle_candidates_epoch = 0, merged_epoch = 0;
+  std::vector<Candidate> merged_obstacle_candidates;
   // Bumped whenever a body is added, removed or restored (the active flags change).
   std::uint64_t active_version = 1;
   // The active_version at which broad_phase() made moving, particles and obstacles.
@@ -1089,6 +1093,7 @@ void World::Impl::broad_phase() {
       std::sort(particle_candidates.begin(), particle_candidates.end(), by_key);
     particle_candidates_rebuild = broad->rebuild_count();
     particle_candidates_version = active_version;
+    ++particle_candidates_epoch;
   }
   // Every particle against each obstacle's box, obstacle after obstacle, in ascending particle
   // order. From 512 particles each thread tests its static share of them (the share whose
@@ -1172,9 +1177,22 @@ void World::Impl::broad_phase() {
   // (each obstacle's pairs then come in ascending particle order, obstacle after obstacle).
   if (!std::is_sorted(obstacle_candidates.begin(), obstacle_candidates.end(), by_key))
     std::sort(obstacle_candidates.begin(), obstacle_candidates.end(), by_key);
-  candidates.resize(particle_candidates.size() + obstacle_candidates.size());
-  std::merge(particle_candidates.begin(), particle_candidates.end(), obstacle_candidates.begin(),
-             obstacle_candidates.end(), candidates.begin(), by_key);
+  // Most steps neither list changed: the candidates are the last merge's, and copying the
+  // particle pairs again (0.17 M instructions per step of the 10.8k hopper, on one core) is
+  // skipped.
+  const auto same = [](const Candidate& x, const Candidate& y) { return x.a == y.a && x.b == y.b; };
+  if (merged_epoch != particle_candidates_epoch ||
+      !std::equal(obstacle_candidates.begin(), obstacle_candidates.end(),
+                  merged_obstacle_candidates.begin(), merged_obstacle_candidates.end(), same)) {
+    candidates.resize(particle_candidates.size() + obstacle_candidates.size());
+    std::merge(particle_candidates.begin(), particle_candidates.end(), obstacle_candidates.begin(),
+               obstacle_candidates.end(), candidates.begin(), by_key);
+    merged_epoch = particle_candidates_epoch;
+    if (merged_obstacle_candidates.capacity() < obstacle_candidates.size())  // grows as a
+      merged_obstacle_candidates.reserve(  // push_back would: no allocation in most steps
+          std::max(obstacle_candidates.size(), 2 * merged_obstacle_candidates.capacity()));
+    merged_obstacle_candidates.assign(obstacle_candidates.begin(), obstacle_candidates.end());
+  }
   stats.candidate_pairs = candidates.size();
 }
 

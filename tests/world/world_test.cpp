@@ -394,6 +394,36 @@ TEST(World, SpheresAgainstObstaclesMatchABruteForceOracle) {
   }
 }
 
+// In one step a sphere's box enters a floor's box while another's leaves it: the
+// particle–obstacle candidates are as many as before but not the same, and the entering sphere
+// has its contact at once (the broad phase keeps its merged list only while neither list of
+// pairs changed).
+TEST(World, ASphereEnteringAnObstaclesBoxAsAnotherLeavesGetsItsContact) {
+  WorldSettings s;
+  s.gravity = {0, 0, 0};
+  s.dt = 1e-4;
+  World w = test::make_world(s);
+  const BodyId floor = add_floor(w, 0.1);  // top face z = 0; its box grown by ε = 1 mm
+  // Boxes 0.05 mm outside (a) and inside (b) the floor's grown box, moving 0.1 mm per step.
+  const double r = 0.005, edge = r + s.contact_range;
+  const BodyId a = add_sphere(w, r, {0.02, 0, edge + 5e-5}, {0, 0, -1});
+  const BodyId b = add_sphere(w, r, {-0.02, 0, edge - 5e-5}, {0, 0, 1});
+  auto with_floor = [&](BodyId i) {
+    for (const Contact& c : w.contacts())
+      if (std::minmax(c.a, c.b) == std::minmax(i, floor)) return true;
+    return false;
+  };
+  ASSERT_TRUE(w.step().ok());
+  EXPECT_EQ(w.stats().candidate_pairs, 1u);  // b and the floor
+  EXPECT_TRUE(with_floor(b));
+  EXPECT_FALSE(with_floor(a));
+  ASSERT_TRUE(w.step().ok());
+  EXPECT_EQ(w.stats().candidate_pairs, 1u);  // a and the floor
+  EXPECT_FALSE(w.stats().neighbour_list_rebuilt);
+  EXPECT_TRUE(with_floor(a));  // its gap is 0.95 mm < ε
+  EXPECT_FALSE(with_floor(b));
+}
+
 TEST(World, LargeMeshesAgainstAFineObstacleMatchABruteForceOracle) {
   // Icospheres of 320 triangles at random gaps from the inner walls of the SPEC §6 funnel cut
   // into 16 384 triangles, and from each other: pairs of large meshes, whose candidate pairs come
