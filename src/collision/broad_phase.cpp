@@ -107,19 +107,8 @@ bool BroadPhase::update(std::span<const Vec3> centres, std::span<const double> r
   ++update_count_;
   assert(centres.size() == radii.size());
   const std::size_t n = centres.size();
-  bool stale = !valid_ || n != ref_centres_.size();
-  // Verlet criterion: the list holds while every particle is within skin/2 of its reference.
-  const double half_skin = 0.5 * skin_;
-  const double limit2 = half_skin * half_skin;
-  const auto moved = [&](std::size_t i) {
-    // Bitwise, so that a NaN radius left out at the rebuild does not force one every step.
-    if (std::bit_cast<std::uint64_t>(radii[i]) != std::bit_cast<std::uint64_t>(ref_radii_[i])) {
-      return true;
-    }
-    const double d2 = norm2(centres[i] - ref_centres_[i]);
-    // !(<=) also catches NaN, except for a particle that was left out and is still not finite.
-    return !(d2 <= limit2) && (level_of_[i] >= 0 || is_finite(centres[i]));
-  };
+  bool stale = !holds_count(n);
+  const auto moved = [&](std::size_t i) { return this->moved(i, centres[i], radii[i]); };
   if (!stale && threaded(n)) {
     // The static shares of the caller's per-body loops over the same n: each thread reads the
     // centres it wrote. Every particle is checked (no early exit): the usual answer is "none".
@@ -132,6 +121,13 @@ bool BroadPhase::update(std::span<const Vec3> centres, std::span<const double> r
   if (!stale) return false;
   rebuild(centres, radii);
   return true;
+}
+
+bool BroadPhase::update(std::span<const Vec3> centres, std::span<const double> radii,
+                        bool all_held) {
+  if (!all_held || !holds_count(centres.size())) return update(centres, radii);
+  ++update_count_;
+  return false;
 }
 
 void BroadPhase::rebuild(std::span<const Vec3> centres, std::span<const double> radii) {

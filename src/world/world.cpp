@@ -1053,18 +1053,25 @@ void World::Impl::broad_phase() {
   // In the threads (static, like the per-body loops), so that the states stay with the core that
   // integrates them: on this project's machine a cache line read by the other core costs ~0.2 µs
   // when its owner next writes it, and a serial pass here halved the second thread's speed.
-#pragma omp parallel for schedule(static) num_threads(nt) if (particles.size() >= kParallelItems)
+  // The Verlet list's displacement check is made in the same pass (BroadPhase::holds), which
+  // saves it a second one over the centres.
+  const bool check = broad->holds_count(particles.size());
+  bool held = check;
+#pragma omp parallel for schedule(static) num_threads(nt) \
+    if (particles.size() >= kParallelItems) reduction(&& : held)
   for (std::int64_t kk = 0; kk < np; ++kk) {
     const auto k = static_cast<std::size_t>(kk);
     const Vec3& c = states[particles[k]].position;
+    const double r = radii[particles[k]];
     particle_centres[k] = c;
     particle_axes[0][k] = c.x;
     particle_axes[1][k] = c.y;
     particle_axes[2][k] = c.z;
-    particle_radii[k] = radii[particles[k]];
+    particle_radii[k] = r;
+    if (check) held = held && broad->holds(k, c, r);
   }
   broad->set_threads(nt);
-  stats.neighbour_list_rebuilt = broad->update(particle_centres, particle_radii);
+  stats.neighbour_list_rebuilt = broad->update(particle_centres, particle_radii, held);
 
   // Candidates in a canonical order: particle pairs in ascending (a, b), then every particle
   // against the obstacles whose box it may touch. Orientation of a pair: a sphere is always a;

@@ -338,6 +338,57 @@ TEST(BroadPhase, RebuildTriggers) {
   EXPECT_EQ(bp.update_count(), 12u);
 }
 
+// holds() one particle at a time, as the world checks them while it gathers the centres, and
+// update(..., all_held) then give update()'s answers and lists: through every trigger of
+// RebuildTriggers, with a NaN and a far-out particle left out of the list.
+TEST(BroadPhase, HoldsOneAtATimeAgreesWithUpdate) {
+  Scene s = uniform_scene(16, 500);
+  s.centres.push_back({std::numeric_limits<double>::quiet_NaN(), 0, 0});
+  s.radii.push_back(0.005);
+  s.centres.push_back({1e300, -1e300, 1e300});
+  s.radii.push_back(0.005);
+  BroadPhase whole(kSkin, kRange), each(kSkin, kRange);
+  int rebuilds = 0;
+  auto both = [&](const Scene& x) {
+    bool all_held = each.holds_count(x.centres.size());
+    for (std::size_t i = 0; all_held && i < x.centres.size(); ++i)
+      all_held = each.holds(i, x.centres[i], x.radii[i]);
+    const bool a = whole.update(x.centres, x.radii);
+    const bool b = each.update(x.centres, x.radii, all_held);
+    EXPECT_EQ(a, b);
+    EXPECT_EQ(whole.pairs(), each.pairs());
+    EXPECT_EQ(whole.update_count(), each.update_count());
+    rebuilds += a;
+    return a;
+  };
+  EXPECT_TRUE(both(s));   // first call
+  EXPECT_FALSE(both(s));  // the NaN particle stays left out
+  Scene moved = s;
+  moved.centres[123].x += 0.49 * kSkin;
+  EXPECT_FALSE(both(moved));
+  moved.centres[123].x = s.centres[123].x + 0.51 * kSkin;
+  EXPECT_TRUE(both(moved));
+  moved.centres[7].z -= 0.3 * kSkin;
+  EXPECT_FALSE(both(moved));
+  moved.centres[7].z -= 0.3 * kSkin;  // 0.6 skin from its reference, 0.3 from last step
+  EXPECT_TRUE(both(moved));
+  moved.radii[3] *= 1.0000001;
+  EXPECT_TRUE(both(moved));
+  moved.centres[500].x = 0.0;  // the NaN one comes back
+  EXPECT_TRUE(both(moved));
+  moved.centres.push_back({0, 0, 0});
+  moved.radii.push_back(0.005);
+  EXPECT_TRUE(both(moved));
+  whole.set_range(2 * kRange);
+  each.set_range(2 * kRange);
+  EXPECT_TRUE(both(moved));
+  whole.invalidate();
+  each.invalidate();
+  EXPECT_TRUE(both(moved));
+  EXPECT_FALSE(both(moved));
+  EXPECT_EQ(rebuilds, 8);
+}
+
 TEST(BroadPhase, DeterministicAndIndependentOfInsertionOrder) {
   const Scene s = bimodal_scene(17, 30);
   BroadPhase a(kSkin, kRange), b(kSkin, kRange);

@@ -46,6 +46,8 @@
 // (it gets no pairs) and counted in skipped_count(); the world reports such particles itself.
 #pragma once
 
+#include <bit>
+
 #include <cstdint>
 #include <span>
 #include <utility>
@@ -78,6 +80,16 @@ class BroadPhase {
   // count or a radius (bitwise) or the range changed, or on the first call; returns whether it
   // rebuilt. centres and radii have one entry per particle (fewer than 2^32).
   bool update(std::span<const Vec3> centres, std::span<const double> radii);
+  // The same check one particle at a time, for a caller that reads the centres anyway (the
+  // world, as it gathers them): whether particle i at `centre`, of `radius`, keeps the list
+  // (update() would not rebuild for it). Only while holds_count(n) for the caller's n.
+  bool holds_count(std::size_t n) const { return valid_ && n == ref_centres_.size(); }
+  bool holds(std::size_t i, const Vec3& centre, double radius) const {
+    return !moved(i, centre, radius);
+  }
+  // update() when the caller found every particle held (holds, for all i < n, with
+  // holds_count(n)): no second pass over them. Otherwise as update().
+  bool update(std::span<const Vec3> centres, std::span<const double> radii, bool all_held);
 
   // Rebuilds now, with these positions as the new references. Also the way to resume from a
   // checkpoint (SPEC §5): rebuild(saved reference_centres(), saved reference_radii()) gives
@@ -136,6 +148,17 @@ class BroadPhase {
 
   double skin_ = 0.0, range_ = 0.0;
   int threads_ = 1;
+  // Verlet criterion: the list holds while every particle is within skin/2 of its reference.
+  // Bitwise on the radius, so that a NaN radius left out at the rebuild does not force one every
+  // step; !(<=) also catches a NaN centre, except for a particle that was left out and is still
+  // not finite.
+  bool moved(std::size_t i, const Vec3& centre, double radius) const {
+    if (std::bit_cast<std::uint64_t>(radius) != std::bit_cast<std::uint64_t>(ref_radii_[i]))
+      return true;
+    const double half_skin = 0.5 * skin_;
+    const double d2 = norm2(centre - ref_centres_[i]);
+    return !(d2 <= half_skin * half_skin) && (level_of_[i] >= 0 || is_finite(centre));
+  }
   bool valid_ = false;
 
   std::vector<Vec3> ref_centres_;
