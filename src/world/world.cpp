@@ -1195,9 +1195,10 @@ void World::Impl::broad_phase() {
     std::merge(particle_candidates.begin(), particle_candidates.end(), obstacle_candidates.begin(),
                obstacle_candidates.end(), candidates.begin(), by_key);
     merged_epoch = particle_candidates_epoch;
-    if (merged_obstacle_candidates.capacity() < obstacle_candidates.size())  // grows as a
-      merged_obstacle_candidates.reserve(  // push_back would: no allocation in most steps
-          std::max(obstacle_candidates.size(), 2 * merged_obstacle_candidates.capacity()));
+    // Grown to the capacity of obstacle_candidates, in the step that grew that: no step
+    // allocates for this copy alone (a new high of the count differs from the last list).
+    if (merged_obstacle_candidates.capacity() < obstacle_candidates.capacity())
+      merged_obstacle_candidates.reserve(obstacle_candidates.capacity());
     merged_obstacle_candidates.assign(obstacle_candidates.begin(), obstacle_candidates.end());
   }
   stats.candidate_pairs = candidates.size();
