@@ -148,7 +148,7 @@ template <class T>
 // the core waiting on each result.
 
 // GCC's vector extension: the operators below are its lane-by-lane IEEE operations, packed
-// in whatever registers the target has (two SSE2 registers, or one AVX register).
+// in whatever registers the target has (four SSE2 registers for eight lanes, or two AVX ones).
 typedef double LaneVector __attribute__((vector_size(kFreeBodyLanes * sizeof(double))));
 struct Lanes {
   LaneVector v;

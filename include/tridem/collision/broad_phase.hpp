@@ -47,7 +47,6 @@
 #pragma once
 
 #include <bit>
-
 #include <cstdint>
 #include <span>
 #include <utility>
