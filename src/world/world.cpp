@@ -97,10 +97,15 @@ struct MeshWorld {
 // How far the rotation from q0 to q moves a point at most `radius` from the centre: by at most
 // 2 |q − q0| radius for the sign of q0 nearer q (q v q* − q0 v q0* = d v q* + q0 v d* with
 // d = q − q0, each term of norm |d| |v| for unit quaternions). reuse_pairs and hold_box.
+// One square root: the smaller norm is the root of the smaller square (the root is correctly
+// rounded, so monotone), the bits of min(norm(q − q0), norm(q + q0)), NaN alike.
 double turn_reach(const Quat& q, const Quat& q0, double radius) {
-  const double minus = norm(Quat{q.w - q0.w, q.x - q0.x, q.y - q0.y, q.z - q0.z});
-  const double plus = norm(Quat{q.w + q0.w, q.x + q0.x, q.y + q0.y, q.z + q0.z});
-  return 2.0 * std::min(minus, plus) * radius;
+  const auto square = [](double w, double x, double y, double z) {
+    return w * w + x * x + y * y + z * z;  // norm()'s sum
+  };
+  const double minus = square(q.w - q0.w, q.x - q0.x, q.y - q0.y, q.z - q0.z);
+  const double plus = square(q.w + q0.w, q.x + q0.x, q.y + q0.y, q.z + q0.z);
+  return 2.0 * std::sqrt(std::min(minus, plus)) * radius;
 }
 
 // A free mesh's pose when its world geometry was last made, and in a step whose broad phase left
