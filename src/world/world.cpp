@@ -89,9 +89,9 @@ struct MeshWorld {
   std::span<Aabb> triangle_boxes;
   Aabb box = empty_aabb();
   std::size_t vertex_begin = 0, box_begin = 0;  // the slots' offsets in the pools
-  std::uint32_t obstacle = kNoObstacle;         // its ObstacleGeometry, for a mesh not free
-  std::uint32_t placement = kNoObstacle;        // its Placement, for a free mesh
-  static constexpr std::uint32_t kNoObstacle = 0xffffffffu;
+  std::uint32_t obstacle = kNoIndex;            // its ObstacleGeometry, for a mesh not free
+  std::uint32_t placement = kNoIndex;           // its Placement, for a free mesh
+  static constexpr std::uint32_t kNoIndex = 0xffffffffu;  // no ObstacleGeometry or Placement
 };
 
 // How far the rotation from q0 to q moves a point at most `radius` from the centre: by at most
@@ -485,7 +485,7 @@ struct World::Impl {
     const Vec3 x = states[id].position;
     if (motions[id] == Motion::free) {
       // Made here on the body's first update (adding it, serial).
-      if (w.placement == MeshWorld::kNoObstacle) {
+      if (w.placement == MeshWorld::kNoIndex) {
         w.placement = static_cast<std::uint32_t>(placements.size());
         placements.emplace_back();
       }
@@ -518,7 +518,7 @@ struct World::Impl {
     if (motions[id] != Motion::free) {
       // Made here on the body's first update (adding it, serial); a kinematic mesh's later
       // updates, in the threads, only rewrite its own entry.
-      if (w.obstacle == MeshWorld::kNoObstacle) {
+      if (w.obstacle == MeshWorld::kNoIndex) {
         w.obstacle = static_cast<std::uint32_t>(obstacle_geometry.size());
         obstacle_geometry.emplace_back();
       }
@@ -552,13 +552,13 @@ struct World::Impl {
   MeshView view(BodyId id) const {
     const MeshWorld& w = mesh_world[id];
     std::span<const TrianglePlane> planes;
-    if (w.obstacle != MeshWorld::kNoObstacle) planes = obstacle_geometry[w.obstacle].planes;
+    if (w.obstacle != MeshWorld::kNoIndex) planes = obstacle_geometry[w.obstacle].planes;
     return {w.vertices, body_mesh(id).triangles, w.triangle_boxes, planes};
   }
   // The world-to-body frame of mesh `id`: an obstacle's as kept, a particle's from its pose.
   BodyFrame to_body_frame(BodyId id) const {
     const MeshWorld& w = mesh_world[id];
-    if (w.obstacle != MeshWorld::kNoObstacle) return obstacle_geometry[w.obstacle].to_body;
+    if (w.obstacle != MeshWorld::kNoIndex) return obstacle_geometry[w.obstacle].to_body;
     const Mat3 rt = transpose(to_matrix(states[id].orientation));
     return {rt, -(rt * states[id].position)};
   }
@@ -1453,8 +1453,8 @@ std::uint32_t World::Impl::sphere_mesh_pair(std::uint32_t k, const Candidate& c,
   const double radius = radii[c.a];
   // The triangles of mesh b near the sphere: b's tree queried in b's body frame.
   const Aabb box = grown(sphere_bounds(centre, radius), box_margin);
-  const MeshWorld& mw =
-      mesh_world[c.b];  // an obstacle's made in the broad phase, a free one's below
+  // An obstacle's world geometry is made in the broad phase, a free mesh's below (lazily).
+  const MeshWorld& mw = mesh_world[c.b];
   const BodyFrame frame = to_body_frame(c.b);
   const Mat3& rt = frame.rotation;
   std::size_t kept = 0;  // the near triangles: the first `kept` of ts.triangles
@@ -2274,8 +2274,7 @@ StepStatus World::Impl::integrate() {
       break;
     }
   }
-  if (status.ok() && settings.energy_blowup_factor > 0 && (trouble || undecided) &&
-      ke > settings.energy_blowup_factor * energy_reference) {
+  if (status.ok() && settings.energy_blowup_factor > 0 && (trouble || undecided) && ke > blowup) {
     std::size_t worst = 0;
     double worst_ke = -1.0;
     for (std::size_t i = 0; i < states.size(); ++i) {
